@@ -1,0 +1,1 @@
+"""Marker layouts, OpenCV feature extraction, and pinhole models for projected mode."""
