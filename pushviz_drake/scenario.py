@@ -121,6 +121,9 @@ class ControllerConfig:
     max_speed: float = 0.1
     #: Margin (degrees) kept inside the forward-motion limits (42) when choosing the direction.
     direction_margin_deg: float = 5.0
+    #: Angle (degrees) taken off the friction cone half-angle atan(mu) of (59) when choosing
+    #: the direction and the points, so pushes do not sit on the edge of slipping.
+    friction_margin_deg: float = 5.0
     #: Delta gamma of (60)-(61) (degrees).
     delta_gamma_deg: float = 10.0
     #: Stop when rho_bar < rho_tolerance_px and |phi_bar| < phi_tolerance_deg.
@@ -129,7 +132,7 @@ class ControllerConfig:
     #: Approach: distance (m, in the object's frame) behind each pushing point where the pusher
     #: lines up before pushing, and the approach speed cap (m/s).
     approach_standoff: float = 0.12
-    approach_speed: float = 0.08
+    approach_speed: float = 0.1
 
 
 @dataclass
@@ -237,6 +240,8 @@ def validate_scenario(s: Scenario) -> None:
         _require(getattr(k, name) > 0, f"controller.{name}", "must be positive")
     _require(0 <= k.direction_margin_deg < 45, "controller.direction_margin_deg",
              "must be in [0, 45)")
+    _require(0 <= k.friction_margin_deg < 30, "controller.friction_margin_deg",
+             "must be in [0, 30)")
     _require(0 < k.delta_gamma_deg < 45, "controller.delta_gamma_deg", "must be in (0, 45)")
     _require(s.duration > 0, "duration", "must be positive")
     _require(0 < s.time_step <= 0.01, "time_step", "must be in (0, 0.01]")

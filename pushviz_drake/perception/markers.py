@@ -99,13 +99,17 @@ def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> Marke
             )
             margin = 0.2 * side
             c = m.corners()
-            d = np.array([[-margin, margin], [margin, margin], [margin, -margin], [-margin, -margin]])
+            d = np.array(
+                [[-margin, margin], [margin, margin], [margin, -margin], [-margin, -margin]]
+            )
             if _polygon_contains(vertices, c + d).all():
                 placed.append(m)
             if len(placed) == max_markers:
                 break
         if len(placed) >= 2:
-            return MarkerLayout(tuple(placed), (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1])))
+            return MarkerLayout(
+                tuple(placed), (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
+            )
     raise ValueError("footprint too thin to carry two markers; give a larger object")
 
 

@@ -1,1 +1,17 @@
-"""scene"""
+"""MultibodyPlant + SceneGraph construction of the push scene (ground truth side).
+
+Modules:
+
+- ``builder``: ``add_push_scene`` (-> ``PushScene``), ``set_initial_state``, ground-truth
+  readers ``object_pose_2d`` / ``pusher_poses_2d``, ``render_image`` (the target image).
+- ``object_model``: footprint, marker layout, prism inertia and textured mesh of the object.
+- ``pusher``: the two Khepera-like pushers on PD-servoed planar joints.
+- ``drive_servo``: ``DifferentialDriveServo``, the plant-side no-slip wheel emulation.
+- ``table``: the rigid table (top at z = 0).
+- ``contact``: plant config, hydroelastic properties, per-geometry friction.
+- ``camera``: intrinsics, pose and the VTK-rendered ``RgbdSensor``.
+- ``mesh_cache``: generated OBJ/MTL/PNG files and their cache.
+
+Import from the modules (``from pushviz_drake.scene.builder import add_push_scene``); this
+package itself imports nothing, so the pydrake-free parts stay cheap to import.
+"""

@@ -1,0 +1,276 @@
+"""The ``pushviz`` command line.
+
+Subcommands:
+
+* ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
+  workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
+  table (see :mod:`pushviz_drake.core.stability`). Defaults: the paper's Sec. 3.5 scenario.
+
+Exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid input.
+
+Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
+``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in
+:func:`_build_parser`. Keep heavy imports (numpy, pydrake) inside ``_cmd_<name>`` so that
+``pushviz --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+PROG = "pushviz"
+
+# The Sec. 3.5 scenario as plain literals (no numpy import for --help); tests keep them equal
+# to the constants of pushviz_drake.core.stability.
+_SEC35_GAINS = (0.2, 0.7, 0.4)  # k_rho, k_alpha, k_phi
+_SEC35_CAMERA_POSITION = (-2.0, 1.0, 2.0)  # m
+_SEC35_LOOK_AT = (-0.25, 0.5, 0.0)  # m
+_SEC35_IMAGE = (640, 640)  # px
+_SEC35_FOCAL_PX = 750.0  # 6 mm focal length / 8 um pixel pitch
+_SEC35_X_RANGE = (-0.6, 0.1)  # m
+_SEC35_Y_RANGE = (-0.1, 1.1)  # m
+_SEC35_YAW_RANGE = (-45.0, 90.0)  # deg
+_SEC35_START = (-0.5, 1.0, 45.0)  # m, m, deg
+_SEC35_TARGET = (0.0, 0.0, 0.0)  # m, m, deg
+_CONDITION_LABELS = ("9-11", "26", "29", "30", "45", "46")
+
+
+class _InputError(Exception):
+    """Invalid user input: reported as ``pushviz: error: ...`` with exit status 2."""
+
+
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Appends "(default: ...)" to an option's help unless it has one or its default is None."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "(default" in text or action.default in (None, argparse.SUPPRESS) or not \
+                action.option_strings:
+            return text
+        default = action.default
+        if isinstance(default, tuple | list):
+            default = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) \
+                or "none"
+        return f"{text} (default: {default})"
+
+
+def _error(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+# --------------------------------------------------------------------------------------------
+# check-gains
+# --------------------------------------------------------------------------------------------
+
+
+def _add_check_gains(subparsers) -> None:
+    p = subparsers.add_parser(
+        "check-gains",
+        help="check control gains against the stability conditions for a camera and workspace",
+        description=(
+            "Estimate the bounds (9)-(12) of the image-to-world distortion factors T_rho, "
+            "T_alpha, T_phi, T_0 for a pinhole camera and a workspace of object poses (dense "
+            "seeded sampling, and/or along a simulated closed-loop run from --start), then "
+            "check conditions (9)-(11), (26), (29), (30), (45), (46) and print A (28), P (31), "
+            "the eigenvalues (48) and every condition's margin (lhs - rhs, positive = "
+            "satisfied). Defaults reproduce the paper's Sec. 3.5 scenario. Uses the ground-"
+            "truth camera: an analysis tool, not part of the uncalibrated controller."
+        ),
+        epilog=(
+            "Exit status: 0 if all counted conditions hold, 1 if some fail (listed), 2 on "
+            "invalid input. Note: (30) can never hold (lambda_max(P) >= p22 of (31) gives "
+            "4 k_rho T_rho lambda_max(P) > 2); use --ignore 30 to judge the other conditions."
+        ),
+        formatter_class=_DefaultsFormatter,
+    )
+    g = p.add_argument_group("gains (eqs. 24-25)")
+    g.add_argument("--k-rho", type=float, default=_SEC35_GAINS[0], help="k_rho (1/s)")
+    g.add_argument("--k-alpha", type=float, default=_SEC35_GAINS[1], help="k_alpha (1/s)")
+    g.add_argument("--k-phi", type=float, default=_SEC35_GAINS[2], help="k_phi (1/s)")
+
+    c = p.add_argument_group("camera (Drake convention: +z forward, +x right, +y down)")
+    c.add_argument("--camera-position", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   default=_SEC35_CAMERA_POSITION, help="optical centre in the world (m)")
+    c.add_argument("--look-at", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   default=_SEC35_LOOK_AT, help="point on the optical axis (m)")
+    c.add_argument("--roll", type=float, default=0.0, help="roll about the optical axis (deg)")
+    c.add_argument("--width", type=int, default=_SEC35_IMAGE[0], help="image width (px)")
+    c.add_argument("--height", type=int, default=_SEC35_IMAGE[1], help="image height (px)")
+    c.add_argument("--fx", type=float, default=_SEC35_FOCAL_PX, help="focal length x (px)")
+    c.add_argument("--fy", type=float, default=None,
+                   help="focal length y (px) (default: --fx)")
+    c.add_argument("--cx", type=float, default=None,
+                   help="principal point u (px) (default: width/2 - 0.5)")
+    c.add_argument("--cy", type=float, default=None,
+                   help="principal point v (px) (default: height/2 - 0.5)")
+
+    w = p.add_argument_group("workspace and task")
+    w.add_argument("--x-range", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   default=_SEC35_X_RANGE, help="object centre x range (m)")
+    w.add_argument("--y-range", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   default=_SEC35_Y_RANGE, help="object centre y range (m)")
+    w.add_argument("--yaw-range", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   default=_SEC35_YAW_RANGE, help="object yaw range (deg)")
+    w.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "YAW"),
+                   default=_SEC35_TARGET, help="target pose (m, m, deg)")
+    w.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "YAW"),
+                   default=_SEC35_START,
+                   help="start pose of the closed-loop run and of rho_bar_+ in (45) (m, m, deg)")
+    w.add_argument("--mode", choices=("run", "workspace", "both"), default="both",
+                   help="bounds along the run from --start, over the workspace box, or both")
+
+    a = p.add_argument_group("analysis choices (see pushviz_drake.core.stability)")
+    a.add_argument("--samples", type=int, default=20000, help="workspace samples")
+    a.add_argument("--seed", type=int, default=0, help="sampling seed")
+    a.add_argument("--length-unit", type=float, default=1e-3,
+                   help="metres per world length unit; v [px/s] is applied as unit/s "
+                   "(paper: mm)")
+    a.add_argument("--phi-split", choices=("paper", "offset"), default="paper",
+                   help="phi_bar = T_0 rho + T_phi phi as in (22)-(23), or the well-posed "
+                   "offset split")
+    a.add_argument("--phi-0", type=float, default=1.0, help="threshold phi_0 of (22)-(23) (deg)")
+    a.add_argument("--phi-bar-0", type=float, default=1.0,
+                   help="threshold phi_bar_0 of (22)-(23) (deg)")
+    a.add_argument("--epsilon-alpha", type=float, default=5.0, help="epsilon_alpha of (45) (deg)")
+    a.add_argument("--push-radius", type=float, default=0.2,
+                   help="r of (43)-(45): distance from G to a pushing point (m)")
+    a.add_argument("--rho-bar-plus", type=float, default=None,
+                   help="rho_bar_+ of (45) (px) (default: the image distance of --start)")
+    a.add_argument("--ignore", nargs="+", default=(), metavar="COND",
+                   choices=_CONDITION_LABELS,
+                   help="conditions not counted for the exit status (still printed), any of "
+                   f"{', '.join(_CONDITION_LABELS)}; e.g. --ignore 30 45")
+    p.set_defaults(func=_cmd_check_gains)
+
+
+def _is_sec35_default(args: argparse.Namespace) -> bool:
+    """Whether gains, camera, start, target and length unit are the built-in Sec. 3.5 ones."""
+    return (
+        (args.k_rho, args.k_alpha, args.k_phi) == _SEC35_GAINS
+        and tuple(args.camera_position) == _SEC35_CAMERA_POSITION
+        and tuple(args.look_at) == _SEC35_LOOK_AT
+        and args.roll == 0.0
+        and (args.width, args.height) == _SEC35_IMAGE
+        and args.fx == _SEC35_FOCAL_PX
+        and args.fy in (None, _SEC35_FOCAL_PX)
+        and args.cx is None and args.cy is None
+        and tuple(args.start) == _SEC35_START
+        and tuple(args.target) == _SEC35_TARGET
+        and args.length_unit == 1e-3
+    )
+
+
+def _cmd_check_gains(args: argparse.Namespace) -> int:
+    """``pushviz check-gains``: print the StabilityReport(s); exit 0 / 1 / 2."""
+    import numpy as np  # noqa: PLC0415
+
+    from pushviz_drake.core import stability as stab  # noqa: PLC0415
+    from pushviz_drake.core.camera_model import (  # noqa: PLC0415
+        PinholeCamera,
+        plane_to_image_homography,
+    )
+    from pushviz_drake.core.control_law import Gains  # noqa: PLC0415
+
+    try:
+        gains = Gains(k_rho=args.k_rho, k_alpha=args.k_alpha, k_phi=args.k_phi)
+        camera = PinholeCamera.from_look_at(
+            position=args.camera_position, look_at=args.look_at, roll=math.radians(args.roll),
+            width=args.width, height=args.height, fx=args.fx, fy=args.fy, cx=args.cx,
+            cy=args.cy,
+        )
+        H = plane_to_image_homography(camera)
+        target = stab.PlanarPose(args.target[0], args.target[1], math.radians(args.target[2]))
+        start = stab.PlanarPose(args.start[0], args.start[1], math.radians(args.start[2]))
+        workspace = stab.Workspace(
+            x_range=tuple(args.x_range), y_range=tuple(args.y_range),
+            yaw_range=tuple(math.radians(v) for v in args.yaw_range), target=target,
+            start=start,
+        )
+        settings = stab.AnalysisSettings(
+            length_unit=args.length_unit, phi_split=args.phi_split,
+            phi_0=math.radians(args.phi_0), phi_bar_0=math.radians(args.phi_bar_0),
+            epsilon_alpha=math.radians(args.epsilon_alpha), push_radius=args.push_radius,
+            rho_bar_plus=args.rho_bar_plus, num_samples=args.samples, seed=args.seed,
+        )
+        stab.check_in_front(H, np.array([[target.x, target.y], [start.x, start.y]]))
+    except ValueError as exc:
+        return _error(str(exc))
+
+    corners = np.array(
+        [[x, y, 0.0] for x in workspace.x_range for y in workspace.y_range]
+        + [[target.x, target.y, 0.0], [start.x, start.y, 0.0]]
+    )
+    if not np.all(camera.in_view(corners)):
+        print(f"{PROG}: warning: part of the workspace, start or target is outside the "
+              f"{camera.width} x {camera.height} image", file=sys.stderr)
+
+    reference = stab.PAPER_SEC35_REFERENCE if _is_sec35_default(args) else None
+    reports = []
+    try:
+        if args.mode in ("run", "both"):
+            report, _ = stab.analyze_run(H, start, target, gains, settings, reference=reference)
+            reports.append(("run", report))
+        if args.mode in ("workspace", "both"):
+            reports.append(("workspace", stab.analyze_workspace(H, workspace, gains, settings)))
+    except ValueError as exc:
+        return _error(str(exc))
+
+    print(f"camera: {camera.width} x {camera.height} px, fx = {camera.fx:g}, fy = "
+          f"{camera.fy:g}, (cx, cy) = ({camera.cx:g}, {camera.cy:g}) px, at "
+          f"{tuple(float(v) for v in camera.p_WC)} m looking at {tuple(args.look_at)} m, "
+          f"roll {args.roll:g} deg")
+    for _, report in reports:
+        print()
+        print(report.format())
+    ignored = {f"({label})" for label in args.ignore}
+    failing = [
+        f"{name}: {', '.join(f for f in report.failed if f not in ignored)}"
+        for name, report in reports
+        if any(f not in ignored for f in report.failed)
+    ]
+    print()
+    if ignored:
+        print(f"not counted for the exit status: {', '.join(sorted(ignored))}")
+    if failing:
+        print("FAIL: conditions not satisfied -- " + "; ".join(failing))
+        return 1
+    print("OK: all counted conditions hold")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# Entry point
+# --------------------------------------------------------------------------------------------
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description=(
+            "Parking objects by pushing using uncalibrated visual servoing, in Drake: tools "
+            "around the paper's control scheme."
+        ),
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_check_gains(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``pushviz`` with ``argv`` (default: sys.argv[1:]) and return the exit status."""
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or an argparse usage error (2)
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

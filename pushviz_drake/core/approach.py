@@ -1,0 +1,292 @@
+"""Getting the pushers from anywhere to their pushing points (a step the paper leaves out).
+
+All of this works in the object's own frame O (metres), reached from the image through the
+object's measured homography: the pushers' top markers and the object's top face lie in one
+plane (see the scene docs), so ``H^-1`` carries a pusher's image position into O without any
+camera model. Planning is redone every frame, so the object moving a little does no harm.
+
+Phases of one pusher: ``TRAVEL`` to a standoff point behind its pushing point (around the
+object, never through it), ``ALIGN`` (turn on the spot to the motion direction), ``CONTACT``
+(creep forward until touching), then ``PUSH`` (the visual servo takes over).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from pushviz_drake.core.angles import signed_angle
+
+
+class Phase(IntEnum):
+    TRAVEL = 0
+    ALIGN = 1
+    CONTACT = 2
+    PUSH = 3
+    DONE = 4
+    STOPPED = 5
+
+
+@dataclass(frozen=True)
+class ApproachTargets:
+    """Where one pusher has to be, in the object frame O (metres)."""
+
+    #: Pushing point on the contour.
+    point: np.ndarray
+    #: Pusher centre while touching the point (``point - radius * y``).
+    contact: np.ndarray
+    #: Pusher centre at the standoff, behind the contact pose.
+    standoff: np.ndarray
+    #: Inward unit normal of the contour at ``point``.
+    normal: np.ndarray
+
+
+def approach_targets(
+    point: np.ndarray, normal: np.ndarray, y_O: np.ndarray, *, radius: float, standoff: float
+) -> ApproachTargets:
+    """Contact and standoff poses of a round pusher that pushes ``point`` along ``y_O``.
+
+    ``normal`` is the contour's inward unit normal at ``point``: a disc touching the contour
+    there has its centre at ``point - radius * normal``. The standoff lies ``standoff`` behind
+    that along the motion direction, so driving straight along ``y_O`` from it makes contact.
+    """
+    y = np.asarray(y_O, dtype=float) / np.linalg.norm(y_O)
+    point = np.asarray(point, dtype=float)
+    contact = point - radius * np.asarray(normal, dtype=float)
+    return ApproachTargets(
+        point=point,
+        contact=contact,
+        standoff=contact - standoff * y,
+        normal=np.asarray(normal, dtype=float),
+    )
+
+
+def inflate_polygon(polygon: np.ndarray, distance: float) -> np.ndarray:
+    """A convex CCW polygon grown outwards by ``distance``.
+
+    Each vertex moves out along the bisector far enough that every edge moves by at least
+    ``distance`` (corners are cut no closer than ``distance``), so the result contains the
+    Minkowski sum of the polygon and a disc of that radius.
+    """
+    polygon = np.asarray(polygon, dtype=float)
+    n = len(polygon)
+    out = np.empty_like(polygon)
+    for i in range(n):
+        prev_edge = polygon[i] - polygon[i - 1]
+        next_edge = polygon[(i + 1) % n] - polygon[i]
+        n1 = np.array([prev_edge[1], -prev_edge[0]]) / np.linalg.norm(prev_edge)
+        n2 = np.array([next_edge[1], -next_edge[0]]) / np.linalg.norm(next_edge)
+        bisector = n1 + n2
+        bisector /= np.linalg.norm(bisector)
+        out[i] = polygon[i] + bisector * distance / max(float(bisector @ n1), 0.2)
+    return out
+
+
+def segment_hits_polygon(a: np.ndarray, b: np.ndarray, polygon: np.ndarray) -> bool:
+    """True when the open segment a-b passes through the interior of the convex CCW polygon.
+
+    Cyrus-Beck clipping: touching the boundary (grazing an edge or a vertex) is not a hit.
+    """
+    a = np.asarray(a, dtype=float)
+    d = np.asarray(b, dtype=float) - a
+    t_in, t_out = 0.0, 1.0
+    n = len(polygon)
+    for i in range(n):
+        p0, p1 = polygon[i], polygon[(i + 1) % n]
+        edge = p1 - p0
+        normal = np.array([edge[1], -edge[0]])  # outward for CCW
+        num = float(normal @ (a - p0))
+        den = float(normal @ d)
+        if abs(den) < 1e-15:
+            if num >= -1e-12:
+                return False  # parallel and outside (or on) this edge
+            continue
+        t = -num / den
+        if den < 0:
+            t_in = max(t_in, t)
+        else:
+            t_out = min(t_out, t)
+        if t_in >= t_out - 1e-9:
+            return False
+    return True
+
+
+def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
+    """True when ``point`` is strictly inside the convex CCW polygon."""
+    n = len(polygon)
+    for i in range(n):
+        edge = polygon[(i + 1) % n] - polygon[i]
+        rel = np.asarray(point) - polygon[i]
+        if edge[0] * rel[1] - edge[1] * rel[0] <= 0:
+            return False
+    return True
+
+
+def plan_path_around(
+    start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float = 0.02
+) -> list[np.ndarray]:
+    """Shortest waypoint list from ``start`` to ``goal`` that keeps out of a convex obstacle.
+
+    A visibility graph over the obstacle's vertices pushed out by ``waypoint_margin`` (so that
+    edges between neighbouring waypoints clear the obstacle). Returns the waypoints after
+    ``start``, ending with ``goal``. A ``start`` inside the obstacle (a pusher already touching
+    the object) leaves the obstacle first through its nearest vertex.
+    """
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    corners = inflate_polygon(obstacle, waypoint_margin)
+    nodes = [start, goal, *corners]
+
+    def visible(i: int, j: int) -> bool:
+        return not segment_hits_polygon(nodes[i], nodes[j], obstacle)
+
+    # Dijkstra from node 0 to node 1.
+    count = len(nodes)
+    dist = np.full(count, np.inf)
+    prev = np.full(count, -1)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    start_inside = point_in_polygon(start, obstacle)
+    while heap:
+        d, i = heapq.heappop(heap)
+        if d > dist[i]:
+            continue
+        if i == 1:
+            break
+        for j in range(count):
+            if j == i:
+                continue
+            if not (visible(i, j) or (i == 0 and start_inside and j >= 2)):
+                continue
+            nd = d + float(np.linalg.norm(nodes[j] - nodes[i]))
+            if nd < dist[j]:
+                dist[j] = nd
+                prev[j] = i
+                heapq.heappush(heap, (nd, j))
+    if not np.isfinite(dist[1]):
+        return [goal]
+    path = []
+    k = 1
+    while k != 0:
+        path.append(nodes[k])
+        k = int(prev[k])
+    return path[::-1]
+
+
+def go_to_point(
+    position: np.ndarray,
+    heading: np.ndarray,
+    goal: np.ndarray,
+    *,
+    max_speed: float,
+    k_heading: float = 3.0,
+    slow_radius: float = 0.05,
+) -> tuple[float, float]:
+    """Unicycle (v, omega) that drives forward towards ``goal`` (frame-agnostic).
+
+    Turns on the spot while the goal is more than 60 degrees off the heading, then drives with a
+    speed that falls with the heading error and near the goal.
+    """
+    to_goal = np.asarray(goal, dtype=float) - np.asarray(position, dtype=float)
+    distance = float(np.linalg.norm(to_goal))
+    if distance < 1e-9:
+        return 0.0, 0.0
+    error = signed_angle(heading, to_goal)
+    omega = k_heading * error
+    if abs(error) > np.pi / 3:
+        return 0.0, omega
+    v = max_speed * np.cos(error) ** 2 * min(1.0, distance / slow_radius)
+    return float(v), float(omega)
+
+
+def turn_to(heading: np.ndarray, direction: np.ndarray, *, k_heading: float = 3.0) -> float:
+    """Angular speed that turns ``heading`` onto ``direction`` on the spot."""
+    return float(k_heading * signed_angle(heading, direction))
+
+
+def assign_pushers(
+    positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray]
+) -> tuple[int, int]:
+    """Which pusher goes to which target: (index for target 0, index for target 1).
+
+    The pairing with the shorter total straight-line distance; positions and targets in one
+    frame.
+    """
+    p = np.asarray(positions, dtype=float)
+    keep = np.linalg.norm(p[0] - targets[0]) + np.linalg.norm(p[1] - targets[1])
+    swap = np.linalg.norm(p[1] - targets[0]) + np.linalg.norm(p[0] - targets[1])
+    return (0, 1) if keep <= swap else (1, 0)
+
+
+#: Arrival tolerances of the approach phases (object frame).
+STANDOFF_TOLERANCE = 0.015  # m
+ALIGN_TOLERANCE = math.radians(2.0)  # rad
+CONTACT_TOLERANCE = 0.004  # m
+
+
+def approach_command(
+    phase: Phase,
+    *,
+    position: np.ndarray,
+    heading: np.ndarray,
+    targets: ApproachTargets,
+    y_O: np.ndarray,
+    obstacle: np.ndarray,
+    max_speed: float,
+) -> tuple[float, float, bool]:
+    """(v, omega, arrived) of one pusher in an approach phase, all in the object frame.
+
+    ``obstacle``: the object's footprint grown by the pusher radius plus a clearance. TRAVEL
+    follows :func:`plan_path_around` to the standoff; ALIGN turns on the spot to ``y_O``;
+    CONTACT creeps at half speed towards the pushing point until the pusher's rim is within
+    ``CONTACT_TOLERANCE`` of the contour's tangent line at the point (pushing along an oblique
+    ``y_O`` slides the pusher along the face, so the contact position itself is not a goal).
+    """
+    position = np.asarray(position, dtype=float)
+    if phase == Phase.TRAVEL:
+        if np.linalg.norm(targets.standoff - position) < STANDOFF_TOLERANCE:
+            return 0.0, 0.0, True
+        waypoint = plan_path_around(position, targets.standoff, obstacle)[0]
+        v, omega = go_to_point(position, heading, waypoint, max_speed=max_speed)
+        return v, omega, False
+    if phase == Phase.ALIGN:
+        error = abs(signed_angle(heading, y_O))
+        return 0.0, turn_to(heading, y_O), bool(error < ALIGN_TOLERANCE)
+    if phase == Phase.CONTACT:
+        gap = float((targets.contact - position) @ targets.normal)
+        if gap < CONTACT_TOLERANCE:
+            return 0.0, 0.0, True
+        v, omega = go_to_point(
+            position, heading, targets.point, max_speed=0.5 * max_speed, slow_radius=0.02
+        )
+        return v, omega, False
+    return 0.0, 0.0, False
+
+
+def must_yield(
+    positions: np.ndarray,
+    headings: np.ndarray,
+    remaining: np.ndarray,
+    *,
+    radius: float,
+    clearance: float = 0.05,
+    cone: float = math.radians(70.0),
+) -> tuple[bool, bool]:
+    """Which pusher stops translating so the two do not drive into each other.
+
+    A pusher yields when the other is closer than ``2 radius + clearance`` and lies within
+    ``cone`` of its heading. When both would, only the one with more ``remaining`` distance
+    to go yields, so one always moves on (no deadlock).
+    """
+    p = np.asarray(positions, dtype=float)
+    gap = float(np.linalg.norm(p[1] - p[0]))
+    if gap >= 2.0 * radius + clearance:
+        return False, False
+    ahead = [abs(signed_angle(headings[i], p[1 - i] - p[i])) < cone for i in (0, 1)]
+    if ahead[0] and ahead[1]:
+        return (True, False) if remaining[0] > remaining[1] else (False, True)
+    return bool(ahead[0]), bool(ahead[1])

@@ -1,0 +1,122 @@
+"""The image-based control law (24)-(25) and the forward-motion limits (43)-(44).
+
+Units: rho_bar is in pixels, so v = k_rho rho_bar cos(alpha_bar) is in px/s (k_rho in 1/s);
+omega is in rad/s (k_alpha, k_phi in 1/s). Lever arms passed here must be in the units of v
+per rad/s (px in the image) so that v + r omega is a speed. The paper's gains are unitless
+numbers applied to pixels and radians; we keep them as they are.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pushviz_drake.core.image_state import ImageState
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Positive gains of (24)-(25). Paper: Khepera (0.2, 1, 0.4); Kuka (0.03, 0.15, 0.05)."""
+
+    k_rho: float
+    k_alpha: float
+    k_phi: float
+
+    def __post_init__(self):
+        for name in ("k_rho", "k_alpha", "k_phi"):
+            value = getattr(self, name)
+            try:
+                ok = not isinstance(value, bool) and math.isfinite(value) and value > 0.0
+            except TypeError:
+                ok = False
+            if not ok:
+                raise ValueError(f"gain {name} must be a positive finite number, got {value!r}")
+
+    def as_kwargs(self) -> dict[str, float]:
+        """{"k_rho": ..., "k_alpha": ..., "k_phi": ...} for the keyword-only helpers."""
+        return {"k_rho": self.k_rho, "k_alpha": self.k_alpha, "k_phi": self.k_phi}
+
+
+@dataclass(frozen=True)
+class ObjectCommand:
+    """Object velocity command: (v, omega) after limits, the raw law output, and what changed.
+
+    ``limited`` is True when the forward-motion limits (v >= 0, (43)) changed the raw command;
+    ``scale`` in (0, 1] is the factor the pusher-speed saturation applied to both v and omega.
+    """
+
+    v: float
+    omega: float
+    v_raw: float
+    omega_raw: float
+    limited: bool
+    scale: float
+
+
+def control_law(state: ImageState, gains: Gains) -> tuple[float, float]:
+    """(v, omega) of eqs. (24)-(25): v = k_rho rho cos(alpha), omega = k_phi phi - k_alpha alpha."""
+    v = gains.k_rho * state.rho_bar * math.cos(state.alpha_bar)  # (24)
+    omega = gains.k_phi * state.phi_bar - gains.k_alpha * state.alpha_bar  # (25)
+    return v, omega
+
+
+def forward_motion_limits(
+    v: float, omega: float, *, r_left: float, r_right: float
+) -> tuple[float, float]:
+    """Forward motion only (v >= 0, Remark 1) and |omega| <= v / r of (43) with r of (44).
+
+    If v <= 0 the object cannot be pushed and (0, 0) is returned. Otherwise omega > 0 is clipped
+    to v / r_left, omega < 0 to -v / r_right (r_left = |r_L|, r_right = |r_R|); v is kept.
+    A lever arm of 0 means no limit on that side.
+    """
+    if r_left < 0.0 or r_right < 0.0:
+        raise ValueError("lever-arm lengths must be non-negative")
+    if not v > 0.0:
+        return 0.0, 0.0
+    if omega > 0.0 and r_left > 0.0:
+        omega = min(omega, v / r_left)
+    elif omega < 0.0 and r_right > 0.0:
+        omega = max(omega, -v / r_right)
+    return v, omega
+
+
+def saturate_speeds(
+    v: float, omega: float, *, r_left_x: float, r_right_x: float, max_speed: float
+) -> tuple[float, float, float]:
+    """Scale (v, omega) so that no pusher exceeds ``max_speed``; returns (v, omega, scale).
+
+    The pusher speeds are v_L = v + r_Lx omega and v_R = v + r_Rx omega of (62)-(63). If the
+    larger of |v_L|, |v_R| exceeds max_speed, v and omega are multiplied by the same factor
+    scale = max_speed / max(|v_L|, |v_R|), so the fastest pusher runs at max_speed and the ratio
+    omega / v (the curvature of the object's path, and the limit (43)) is unchanged.
+    Otherwise scale = 1.
+    """
+    if not max_speed > 0.0:
+        raise ValueError("max_speed must be positive")
+    fastest = max(abs(v + r_left_x * omega), abs(v + r_right_x * omega))
+    if fastest <= max_speed:
+        return v, omega, 1.0
+    scale = max_speed / fastest
+    return v * scale, omega * scale, scale
+
+
+def servo_command(
+    state: ImageState,
+    gains: Gains,
+    *,
+    r_left: float,
+    r_right: float,
+    r_left_x: float,
+    r_right_x: float,
+    max_speed: float,
+) -> ObjectCommand:
+    """Control law (24)-(25), then forward-motion limits (43)-(44), then pusher saturation."""
+    v_raw, omega_raw = control_law(state, gains)
+    v, omega = forward_motion_limits(v_raw, omega_raw, r_left=r_left, r_right=r_right)
+    limited = (v != v_raw) or (omega != omega_raw)
+    v, omega, scale = saturate_speeds(
+        v, omega, r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed
+    )
+    return ObjectCommand(
+        v=v, omega=omega, v_raw=v_raw, omega_raw=omega_raw, limited=limited, scale=scale
+    )

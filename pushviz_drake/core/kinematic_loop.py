@@ -1,0 +1,249 @@
+"""The kinematic closed loop: the unicycle (7) on the world plane driven by (24)-(25) from images.
+
+The object is a rigid body on the world plane with pose (x, y, yaw) of its centre G; it moves as
+a forward-only unicycle along a body-fixed direction y_O (eq. (7) in world coordinates). The
+controller sees only image measurements obtained through a plane-to-image homography ``H``
+(world plane metres -> image frame px, y up): the image centres G, G* and the image directions
+of y_O at the current and target poses. ``H`` is used to *produce* those measurements (it plays
+the camera); the controller never uses it, and the conversion of the image speed v (px/s) to a
+world speed is a fixed gain ``speed_scale`` (m/s per px/s), as on the real robots.
+
+Direction selection (Sec. 4) happens once at the start: select_alpha on the measured phi_bar
+gives alpha_bar, hence an image direction y, which is carried back to a body-fixed direction
+through the (start-pose) homography. Under perspective phi_bar itself depends on y_O,
+so this is iterated a few times (a fixed point of phi_bar -> alpha_bar -> y_O).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pushviz_drake.core.angles import signed_angle, wrap_angle
+from pushviz_drake.core.control_law import Gains, servo_command
+from pushviz_drake.core.direction import DirectionChoice, direction_from_alpha, select_alpha
+from pushviz_drake.core.homography import (
+    apply_homography,
+    invert_homography,
+    map_direction,
+    unmap_direction,
+)
+from pushviz_drake.core.image_state import ImageState, image_state
+from pushviz_drake.core.push_points import PushPoints, pushing_points
+
+_ORIGIN = np.zeros(2)
+_STALL_STEP = 1e-9  # m and rad per step below which the object is considered stopped
+
+
+@dataclass(frozen=True)
+class KinematicResult:
+    """Trajectory of :func:`simulate_kinematic`, one row per control step.
+
+    times (N,) s; poses (N, 3) world (x, y, yaw) of G (m, rad); image_states (N, 4) columns
+    (rho_bar px, alpha_bar, phi_bar, psi_bar rad); v (N,) px/s and omega (N,) rad/s the command
+    computed at each row (the last row's command is not applied); scale (N,) the saturation
+    factor. termination is "converged", "stalled" (the object no longer moves: v = 0 because
+    |alpha_bar| >= pi/2, or v and omega have decayed to nothing away from the goal) or "timeout".
+    push_points: the pushing points chosen in the start image when a footprint was given.
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+    image_states: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    scale: np.ndarray
+    converged: bool
+    termination: str
+    position_error: float
+    yaw_error: float
+    alpha_selected: float
+    feasible: bool
+    direction: DirectionChoice
+    y_O: np.ndarray
+    push_points: PushPoints | None = None
+
+
+def pose_matrix(pose) -> np.ndarray:
+    """3 x 3 homogeneous X_WO of a planar pose (x, y, yaw): body point -> world point."""
+    x, y, yaw = (float(q) for q in pose)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+
+
+def _features(H: np.ndarray, pose, y_O: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Image centre and unit image direction of body direction y_O, object at ``pose``."""
+    H_O = H @ pose_matrix(pose)
+    origin = np.zeros(2)
+    return apply_homography(H_O, origin), map_direction(H_O, origin, y_O)
+
+
+def select_body_direction(
+    *, start, target, H, gains: Gains, margin: float, iterations: int = 5
+) -> tuple[np.ndarray, DirectionChoice]:
+    """Body-fixed motion direction y_O chosen in the image by select_alpha (Sec. 4, (53)).
+
+    Starts from the body y axis; each iteration measures phi_bar with the current y_O, selects
+    alpha_bar, builds the image direction with signed_angle(u, y) = alpha_bar and maps it back to
+    the body through H composed with the start pose. Returns (y_O, the last DirectionChoice).
+    """
+    H = np.asarray(H, dtype=float)
+    H_start = H @ pose_matrix(start)
+    origin = np.zeros(2)
+    y_O = np.array([0.0, 1.0])
+    choice = None
+    for _ in range(max(1, iterations)):
+        G, y = _features(H, start, y_O)
+        G_star, y_star = _features(H, target, y_O)
+        state = image_state(G, G_star, y, y_star)
+        choice = select_alpha(state.phi_bar, margin=margin, **gains.as_kwargs())
+        y_des = direction_from_alpha(G, G_star, choice.alpha_bar)
+        y_new = unmap_direction(H_start, origin, y_des)
+        done = abs(signed_angle(y_O, y_new)) < 1e-12
+        y_O = y_new
+        if done:
+            break
+    return y_O, choice
+
+
+def simulate_kinematic(
+    *,
+    start,
+    target,
+    H,
+    gains: Gains,
+    max_speed: float,
+    speed_scale: float,
+    dt: float,
+    duration: float,
+    r_left: float | None = None,
+    r_right: float | None = None,
+    r_left_x: float | None = None,
+    r_right_x: float | None = None,
+    footprint_O=None,
+    mu: float | None = None,
+    delta_gamma: float = math.radians(10.0),
+    margin: float = math.radians(5.0),
+    rho_tol_px: float = 1.0,
+    phi_tol: float = math.radians(0.5),
+    y_O=None,
+) -> KinematicResult:
+    """Simulate the forward-only unicycle (7) under the image-based law (24)-(25).
+
+    start, target: world poses (x, y, yaw) of G (m, rad). H: world plane -> image frame (px,
+    y up). max_speed (the pusher limit) is in image units of v (px/s). speed_scale (m/s per
+    px/s) converts the commanded v to the world speed of G; omega is applied unscaled (rad/s).
+
+    Lever arms, in image px, either
+    - given: r_left, r_right (lengths, for (44)) and r_left_x, r_right_x (lateral components,
+      for (62)-(63)), held constant; or
+    - measured: ``footprint_O`` (the object's convex footprint in its own frame, metres; known
+      geometry, not calibration) and ``mu``: after direction selection the pushing points of
+      (58)-(61) are chosen on the footprint's image at the start pose, attached to the body, and
+      their image lever arms are re-measured at every step. NoPushingRegionError propagates.
+
+    Each step of length dt: measure x̄ in the image, compute servo_command, integrate the world
+    unicycle exactly for constant (v, omega). Stops when rho_bar < rho_tol_px and
+    |phi_bar| < phi_tol ("converged"); when the object no longer moves, i.e. v = 0 after the
+    limits or it would move less than 1e-9 m and 1e-9 rad in a step ("stalled"); or at
+    ``duration`` ("timeout"). ``y_O`` fixes the body direction and skips the selection (Sec. 4).
+    """
+    if not (dt > 0.0 and duration > 0.0 and speed_scale > 0.0):
+        raise ValueError("dt, duration and speed_scale must be positive")
+    given = [r_left, r_right, r_left_x, r_right_x]
+    if footprint_O is None:
+        if any(r is None for r in given):
+            raise ValueError("give r_left, r_right, r_left_x, r_right_x, or footprint_O and mu")
+    elif any(r is not None for r in given) or mu is None:
+        raise ValueError("footprint_O needs mu and excludes explicit lever arms")
+    H = np.asarray(H, dtype=float)
+    start = np.asarray(start, dtype=float)
+    target = np.asarray(target, dtype=float)
+    if y_O is None:
+        y_O, choice = select_body_direction(
+            start=start, target=target, H=H, gains=gains, margin=margin
+        )
+    else:
+        y_O = np.asarray(y_O, dtype=float) / np.linalg.norm(y_O)
+        G, y = _features(H, start, y_O)
+        G_star, y_star = _features(H, target, y_O)
+        alpha = image_state(G, G_star, y, y_star).alpha_bar
+        choice = DirectionChoice(alpha, alpha, True, alpha, alpha)
+    theta_O = math.atan2(y_O[1], y_O[0])  # body angle of the motion direction
+    G_star, y_star = _features(H, target, y_O)  # the target image: measured once
+
+    push = None
+    points_O = None
+    if footprint_O is not None:
+        H_start = H @ pose_matrix(start)
+        G0, y0 = _features(H, start, y_O)
+        contour = apply_homography(H_start, np.asarray(footprint_O, dtype=float))
+        push = pushing_points(contour, G0, y0, mu=mu, delta_gamma=delta_gamma)
+        points_O = apply_homography(invert_homography(H_start), np.array([push.P_L, push.P_R]))
+
+    n_steps = int(math.ceil(duration / dt - 1e-9))
+    poses, states, vs, omegas, scales = [], [], [], [], []
+    pose = start.copy()
+    termination = "timeout"
+    limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
+    for k in range(n_steps + 1):
+        H_O = H @ pose_matrix(pose)
+        G = apply_homography(H_O, _ORIGIN)
+        y = map_direction(H_O, _ORIGIN, y_O)
+        state: ImageState = image_state(G, G_star, y, y_star)
+        if points_O is not None:
+            r_img = apply_homography(H_O, points_O) - G
+            x_axis = np.array([y[1], -y[0]])
+            limits = dict(
+                r_left=float(np.hypot(*r_img[0])),
+                r_right=float(np.hypot(*r_img[1])),
+                r_left_x=float(r_img[0] @ x_axis),
+                r_right_x=float(r_img[1] @ x_axis),
+            )
+        cmd = servo_command(state, gains, max_speed=max_speed, **limits)
+        poses.append(pose.copy())
+        states.append((state.rho_bar, state.alpha_bar, state.phi_bar, state.psi_bar))
+        vs.append(cmd.v)
+        omegas.append(cmd.omega)
+        scales.append(cmd.scale)
+        if state.rho_bar < rho_tol_px and abs(state.phi_bar) < phi_tol:
+            termination = "converged"
+            break
+        V = cmd.v * speed_scale
+        d_theta = cmd.omega * dt
+        if V * dt < _STALL_STEP and abs(d_theta) < _STALL_STEP:
+            termination = "stalled"
+            break
+        if k == n_steps:
+            break
+        # Exact integration of the world unicycle for constant (V, omega) over dt.
+        theta = pose[2] + theta_O
+        if abs(d_theta) > 1e-9:
+            pose[0] += V / cmd.omega * (math.sin(theta + d_theta) - math.sin(theta))
+            pose[1] -= V / cmd.omega * (math.cos(theta + d_theta) - math.cos(theta))
+        else:
+            pose[0] += V * dt * math.cos(theta + 0.5 * d_theta)
+            pose[1] += V * dt * math.sin(theta + 0.5 * d_theta)
+        pose[2] = wrap_angle(pose[2] + d_theta)
+
+    poses_arr = np.array(poses)
+    final = poses_arr[-1]
+    return KinematicResult(
+        times=dt * np.arange(len(poses_arr)),
+        poses=poses_arr,
+        image_states=np.array(states),
+        v=np.array(vs),
+        omega=np.array(omegas),
+        scale=np.array(scales),
+        converged=termination == "converged",
+        termination=termination,
+        position_error=float(np.hypot(*(final[:2] - target[:2]))),
+        yaw_error=float(wrap_angle(final[2] - target[2])),
+        alpha_selected=float(choice.alpha_bar),
+        feasible=bool(choice.feasible),
+        direction=choice,
+        y_O=y_O,
+        push_points=push,
+    )

@@ -1,0 +1,183 @@
+"""From two sets of image features to the task: motion direction, pushing points, image state.
+
+Body-fixed quantities (the motion direction ``y_O`` and the pushing points) live in the object's
+own frame O, which the image reaches through the object's measured homography ``H`` (object
+top-face metres -> image-frame pixels). Choosing them uses only the current and the target
+image plus the object's known footprint; the per-frame image state uses only the current image
+and the target image.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pushviz_drake.core.angles import motion_frame_axes
+from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.direction import direction_from_alpha, select_alpha
+from pushviz_drake.core.homography import apply_homography, map_direction, unmap_direction
+from pushviz_drake.core.image_state import ImageState, image_state, lyapunov_value
+from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints, pushing_points
+
+_ORIGIN = np.zeros(2)
+#: Resolution of the search over pushable directions when the optimum of (53) is not pushable.
+DIRECTION_GRID = 1440
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The task chosen once at the start (and again on re-selection)."""
+
+    #: Unit motion direction in the object frame O.
+    y_O: np.ndarray
+    #: Pushing points and lever arms in O (metres).
+    push: PushPoints
+    #: Inward unit normals of the contour at P_L and P_R, in O.
+    normal_L: np.ndarray
+    normal_R: np.ndarray
+    #: The image state at selection time, for the chosen direction.
+    state: ImageState
+    #: alpha_bar of the exact solution of (53) (T = I), and whether (42) could be met.
+    alpha_optimal: float
+    feasible: bool
+    #: True when the optimum of (53) had no pushing region and a pushable direction was
+    #: searched for instead.
+    searched: bool
+
+
+def image_state_for(
+    H: np.ndarray, H_target: np.ndarray, y_O: np.ndarray
+) -> tuple[ImageState, np.ndarray, np.ndarray]:
+    """x_bar of eq. (6) in the image for body direction ``y_O``; also y_bar and y_bar*."""
+    G = apply_homography(H, _ORIGIN)
+    G_star = apply_homography(H_target, _ORIGIN)
+    y_bar = map_direction(H, _ORIGIN, y_O)
+    y_bar_star = map_direction(H_target, _ORIGIN, y_O)
+    return image_state(G, G_star, y_bar, y_bar_star), y_bar, y_bar_star
+
+
+def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Inward unit normal of the CCW convex polygon's edge nearest to ``point``."""
+    best, normal = np.inf, None
+    n = len(polygon)
+    for i in range(n):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        edge = b - a
+        t = np.clip((point - a) @ edge / (edge @ edge), 0.0, 1.0)
+        d = float(np.linalg.norm(a + t * edge - point))
+        if d < best:
+            best = d
+            normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+    return normal
+
+
+def select_task(
+    H: np.ndarray,
+    H_target: np.ndarray,
+    footprint: np.ndarray,
+    *,
+    gains: Gains,
+    mu: float,
+    delta_gamma: float,
+    margin: float,
+) -> Selection:
+    """Motion direction (Sec. 4) and pushing points (Sec. 5) from the first and target images.
+
+    First the exact solution of (53) with T = I (:func:`select_alpha`), iterated so that
+    phi_bar is evaluated for the chosen direction (phi_bar depends slightly on the direction
+    under perspective). A box only admits motion directions within atan(mu) of a face normal
+    (elsewhere (59) has no region); when the optimum is not pushable, the pushable direction
+    with the smallest Lyapunov value (54) among those meeting (42) is taken (a search over
+    ``DIRECTION_GRID`` directions), or, when none meets (42), the one violating it least.
+
+    Raises ValueError when the object already sits on its target (no direction to the goal),
+    NoPushingRegionError when no direction at all is pushable.
+    """
+    footprint = np.asarray(footprint, dtype=float)
+    k = dict(k_rho=gains.k_rho, k_alpha=gains.k_alpha, k_phi=gains.k_phi)
+    G = apply_homography(H, _ORIGIN)
+    G_star = apply_homography(H_target, _ORIGIN)
+    y_O = np.array([0.0, 1.0])
+    for _ in range(4):
+        state, _, _ = image_state_for(H, H_target, y_O)
+        choice = select_alpha(state.phi_bar, margin=margin, **k)
+        y_O = unmap_direction(H, _ORIGIN, direction_from_alpha(G, G_star, choice.alpha_bar))
+    state, _, _ = image_state_for(H, H_target, y_O)
+    try:
+        push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
+        searched = False
+    except NoPushingRegionError:
+        y_O, push = _best_pushable(H, H_target, footprint, k, mu, delta_gamma, margin)
+        state, _, _ = image_state_for(H, H_target, y_O)
+        searched = True
+    a = math.pi / 2 - margin
+    return Selection(
+        y_O=y_O,
+        push=push,
+        normal_L=inward_normal(footprint, push.P_L),
+        normal_R=inward_normal(footprint, push.P_R),
+        state=state,
+        alpha_optimal=choice.alpha_bar,
+        feasible=bool(abs(state.alpha_bar) <= a + 1e-9 and abs(state.psi_bar) <= a + 1e-9),
+        searched=searched,
+    )
+
+
+def _best_pushable(H, H_target, footprint, k, mu, delta_gamma, margin):
+    a = math.pi / 2 - margin
+    best = None
+    for theta in np.linspace(-math.pi, math.pi, DIRECTION_GRID, endpoint=False):
+        y_O = np.array([math.cos(theta), math.sin(theta)])
+        try:
+            push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
+        except NoPushingRegionError:
+            continue
+        state, _, _ = image_state_for(H, H_target, y_O)
+        violation = max(abs(state.alpha_bar), abs(state.psi_bar)) - a
+        key = (max(violation, 0.0), lyapunov_value(state, **k))
+        if best is None or key < best[0]:
+            best = (key, y_O, push)
+    if best is None:
+        raise NoPushingRegionError(f"no motion direction of this object is pushable with mu={mu}")
+    return best[1], best[2]
+
+
+@dataclass(frozen=True)
+class ServoGeometry:
+    """Everything the servo needs from one image, in image-frame pixels."""
+
+    state: ImageState
+    #: Image of the centre G, and of the motion direction y at G.
+    centre: np.ndarray
+    y_bar: np.ndarray
+    #: Images of the pushing points.
+    P_L: np.ndarray
+    P_R: np.ndarray
+    #: Lever arms |r_L|, |r_R| (44) and their lateral components (62)-(63), in px.
+    r_left: float
+    r_right: float
+    r_left_x: float
+    r_right_x: float
+
+
+def servo_geometry(H: np.ndarray, H_target: np.ndarray, selection: Selection) -> ServoGeometry:
+    """Image state (6) and image lever arms for the selected direction and points."""
+    state, y_bar, _ = image_state_for(H, H_target, selection.y_O)
+    G = apply_homography(H, _ORIGIN)
+    P_L = apply_homography(H, selection.push.P_L)
+    P_R = apply_homography(H, selection.push.P_R)
+    x_axis, _ = motion_frame_axes(y_bar)
+    r_L, r_R = P_L - G, P_R - G
+    return ServoGeometry(
+        state=state,
+        centre=G,
+        y_bar=y_bar,
+        P_L=P_L,
+        P_R=P_R,
+        r_left=float(np.linalg.norm(r_L)),
+        r_right=float(np.linalg.norm(r_R)),
+        r_left_x=float(r_L @ x_axis),
+        r_right_x=float(r_R @ x_axis),
+    )

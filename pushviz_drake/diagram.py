@@ -1,0 +1,413 @@
+"""The whole system from a Scenario: plant, camera, feature source, controller side, loggers.
+
+``build_diagram`` wires::
+
+    plant/SceneGraph -> RgbdSensor -> CameraFeatureExtractor      (mode: rendered)
+    plant body poses  -> ProjectedFeatureSource                    (mode: projected)
+    features -> DirectionAndPointSelector -> VisualServoController -> KheperaPusherAdapter
+             -> DifferentialDriveServo (plant side) -> plant
+
+and logs the controller's and adapter's telemetry and the ground truth once per frame.
+``run_scenario`` simulates it and returns a :class:`RunResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import LogVectorOutput
+
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.core.camera_model import PinholeCamera
+from pushviz_drake.core.control_law import Gains
+from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.scenario import Scenario
+from pushviz_drake.scene.builder import PushScene, add_push_scene, render_image, set_initial_state
+from pushviz_drake.scene.camera import camera_pose, intrinsics
+from pushviz_drake.systems.controller import (
+    CONTROLLER_TELEMETRY,
+    DirectionAndPointSelector,
+    VisualServoController,
+)
+from pushviz_drake.systems.features import CameraFeatureExtractor, ProjectedFeatureSource
+from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY, KheperaPusherAdapter
+from pushviz_drake.systems.probe import GroundTruthProbe
+
+#: Simulated time the run goes on after the servo has converged (robots stopped, settling).
+SETTLE_TIME = 1.0
+
+
+class TargetImageError(ValueError):
+    """The target image (rendered or given) has no detectable object."""
+
+
+def pinhole_camera(scenario: Scenario) -> PinholeCamera:
+    """The scenario's camera as a pure-NumPy pinhole (projected mode and evaluation only)."""
+    fx, fy, cx, cy = intrinsics(scenario.camera)
+    return PinholeCamera(
+        width=scenario.camera.width,
+        height=scenario.camera.height,
+        fx=fx,
+        fy=fy,
+        cx=cx,
+        cy=cy,
+        X_WC=camera_pose(scenario.camera).GetAsMatrix4(),
+    )
+
+
+def load_rgb(path: str | Path) -> np.ndarray:
+    """An RGB uint8 image from a PNG/JPEG file."""
+    import cv2  # noqa: PLC0415
+
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise TargetImageError(f"{path}: cannot read the target image")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def target_image(scenario: Scenario) -> np.ndarray:
+    """The task as the paper defines it: an image of the object at its target pose.
+
+    Read from ``object.target_image`` when given, else rendered from ``object.target_pose``
+    with the pushers out of the scene.
+    """
+    if scenario.object.target_image:
+        return load_rgb(scenario.object.target_image)
+    return render_image(scenario, object_pose=scenario.object.target_pose, pushers=False)
+
+
+def target_features(
+    scenario: Scenario, scene: PushScene
+) -> tuple[ImageFeatures, np.ndarray | None]:
+    """Target features through the same code as the run's features, and the target image.
+
+    Rendered mode (or any mode with a target PNG): the image goes through the extractor.
+    Projected mode without a PNG: the exact projection of the object at the target pose.
+    """
+    layouts = dict(
+        object_layout=scene.object_layout,
+        footprint=scene.footprint,
+        pusher_layouts=scene.pusher_layouts,
+    )
+    if scenario.mode == "rendered" or scenario.object.target_image:
+        image = target_image(scenario)
+        features = extract_features(image, detector=MarkerDetector(), **layouts)
+    else:
+        from pushviz_drake.perception.projected import project_corners  # noqa: PLC0415
+
+        pose = scenario.object.target_pose
+        X = np.eye(4)
+        c, s = math.cos(math.radians(pose.yaw_deg)), math.sin(math.radians(pose.yaw_deg))
+        X[:2, :2] = [[c, -s], [s, c]]
+        X[:2, 3] = [pose.x, pose.y]
+        corners = project_corners(
+            pinhole_camera(scenario),
+            object_pose_W=X,
+            object_height=scenario.object.height,
+            object_layout=scene.object_layout,
+            pusher_poses=[],
+            pusher_height=0.0,
+            pusher_layouts=(),
+        )
+        image = None
+        features = features_from_corners(corners, **layouts)
+    if not features.valid:
+        where = scenario.object.target_image or "the rendered target image"
+        raise TargetImageError(f"{where}: no object detected (are its markers in view?)")
+    return features, image
+
+
+def pushing_mu(scenario: Scenario) -> float:
+    """The mu of the pushing region (59): the object-pusher friction cone less the margin."""
+    cone = math.atan(scenario.object.friction_pusher)
+    margin = math.radians(scenario.controller.friction_margin_deg)
+    if cone - margin <= math.radians(1.0):
+        raise ValueError(
+            "controller.friction_margin_deg: leaves less than 1 deg of the friction cone "
+            f"(atan(mu) = {math.degrees(cone):.1f} deg)"
+        )
+    return math.tan(cone - margin)
+
+
+@dataclass
+class BuiltDiagram:
+    """The diagram and handles to its parts."""
+
+    diagram: object
+    scene: PushScene
+    feature_source: object
+    selector: DirectionAndPointSelector
+    controller: VisualServoController
+    adapter: KheperaPusherAdapter
+    target_features: ImageFeatures
+    target_image: np.ndarray | None
+    loggers: dict
+    visualizer: object | None = None
+
+
+def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
+    """Build the full diagram for ``scenario`` (Khepera pushers). ``meshcat``: a Meshcat
+    instance to visualise into, or None for a headless run."""
+    builder = DiagramBuilder()
+    rendered = scenario.mode == "rendered"
+    scene = add_push_scene(builder, scenario, camera=rendered)
+    plant = scene.plant
+    period = 1.0 / scenario.camera.rate_hz
+    target, image = target_features(scenario, scene)
+
+    if rendered:
+        source = builder.AddSystem(
+            CameraFeatureExtractor(
+                period=period,
+                object_layout=scene.object_layout,
+                footprint=scene.footprint,
+                pusher_layouts=scene.pusher_layouts,
+            )
+        )
+        builder.Connect(scene.camera.color_image_output_port(), source.GetInputPort("color_image"))
+    else:
+        source = builder.AddSystem(
+            ProjectedFeatureSource(
+                period=period,
+                camera=pinhole_camera(scenario),
+                object_body_index=scene.object_body.index(),
+                pusher_body_indices=tuple(b.index() for b in scene.pusher_bodies),
+                object_height=scenario.object.height,
+                pusher_height=scenario.pushers.height,
+                object_layout=scene.object_layout,
+                footprint=scene.footprint,
+                pusher_layouts=scene.pusher_layouts,
+            )
+        )
+        builder.Connect(plant.get_body_poses_output_port(), source.GetInputPort("body_poses"))
+    source.set_name("feature_source")
+
+    k = scenario.controller
+    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    selector = builder.AddSystem(
+        DirectionAndPointSelector(
+            period=period,
+            target_features=target,
+            footprint=scene.footprint,
+            gains=gains,
+            mu=pushing_mu(scenario),
+            delta_gamma=math.radians(k.delta_gamma_deg),
+            margin=math.radians(k.direction_margin_deg),
+        )
+    )
+    controller = builder.AddSystem(
+        VisualServoController(
+            period=period,
+            target_features=target,
+            gains=gains,
+            max_speed_px=k.max_speed / k.speed_scale,
+            rho_tolerance=k.rho_tolerance_px,
+            phi_tolerance=math.radians(k.phi_tolerance_deg),
+        )
+    )
+    p = scenario.pushers
+    adapter = builder.AddSystem(
+        KheperaPusherAdapter(
+            period=period,
+            radius=p.radius,
+            wheel_radius=p.wheel_radius,
+            axle_length=p.axle_length,
+            k_omega=k.k_omega,
+            speed_scale=k.speed_scale,
+            max_speed=k.max_speed,
+            approach_speed=k.approach_speed,
+            standoff=k.approach_standoff,
+            footprint=scene.footprint,
+        )
+    )
+    features = source.GetOutputPort("features")
+    builder.Connect(features, selector.GetInputPort("features"))
+    builder.Connect(features, controller.GetInputPort("features"))
+    builder.Connect(selector.GetOutputPort("selection"), controller.GetInputPort("selection"))
+    builder.Connect(features, adapter.GetInputPort("features"))
+    builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
+    builder.Connect(controller.GetOutputPort("servo"), adapter.GetInputPort("servo"))
+    for i, port in enumerate(scene.wheel_speed_ports):
+        builder.Connect(adapter.GetOutputPort(f"wheel_speeds_{i}"), port)
+
+    probe = builder.AddSystem(
+        GroundTruthProbe(
+            object_body_index=scene.object_body.index(),
+            pusher_body_indices=tuple(b.index() for b in scene.pusher_bodies),
+        )
+    )
+    builder.Connect(plant.get_body_poses_output_port(), probe.GetInputPort("body_poses"))
+    loggers = {
+        "ground_truth": LogVectorOutput(probe.GetOutputPort("planar_poses"), builder, period),
+        "controller": LogVectorOutput(controller.GetOutputPort("telemetry"), builder, period),
+        "adapter": LogVectorOutput(adapter.GetOutputPort("telemetry"), builder, period),
+    }
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams  # noqa: PLC0415
+
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder=builder,
+            scene_graph=scene.scene_graph,
+            meshcat=meshcat,
+            params=MeshcatVisualizerParams(publish_period=1.0 / 30.0),
+        )
+    diagram = builder.Build()
+    diagram.set_name(f"pushviz_{scenario.robots}_{scenario.mode}")
+    return BuiltDiagram(
+        diagram=diagram,
+        scene=scene,
+        feature_source=source,
+        selector=selector,
+        controller=controller,
+        adapter=adapter,
+        target_features=target,
+        target_image=image,
+        loggers=loggers,
+        visualizer=visualizer,
+    )
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced. Arrays are sampled once per camera frame."""
+
+    scenario: Scenario
+    times: np.ndarray
+    #: (N, 3) object (x, y, yaw) and (N, 2, 3) pushers, ground truth.
+    object_poses: np.ndarray
+    pusher_poses: np.ndarray
+    #: (N, k) controller / adapter telemetry, columns as named.
+    controller: np.ndarray
+    adapter: np.ndarray
+    controller_columns: tuple = CONTROLLER_TELEMETRY
+    adapter_columns: tuple = KHEPERA_TELEMETRY
+    #: Simulated and wall-clock time (s), and the number of camera frames processed.
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    frames: int = 0
+    #: Simulated time at which the servo reported convergence (None: never).
+    converged_time: float | None = None
+    selection_message: str = ""
+    selection: object | None = None
+    target_image: np.ndarray | None = None
+    metrics: dict = field(default_factory=dict)
+
+    def column(self, name: str) -> np.ndarray:
+        """One telemetry column by name (controller first, then adapter)."""
+        if name in self.controller_columns:
+            return self.controller[:, self.controller_columns.index(name)]
+        return self.adapter[:, self.adapter_columns.index(name)]
+
+
+class _Progress:
+    """A one-line progress report on stderr, at most every ``interval`` wall seconds."""
+
+    def __init__(self, *, duration: float, enabled: bool, interval: float = 2.0):
+        self._duration = duration
+        self._enabled = enabled
+        self._interval = interval
+        self._start = time.perf_counter()
+        self._last = -math.inf
+
+    def __call__(self, t: float, phase: Phase, rho: float, phi: float) -> None:
+        now = time.perf_counter()
+        if not self._enabled or now - self._last < self._interval:
+            return
+        self._last = now
+        print(
+            f"\r  t = {t:6.1f} / {self._duration:.0f} s  {phase.name:<8} "
+            f"rho = {rho:7.1f} px  phi = {math.degrees(phi):7.2f} deg  "
+            f"wall {now - self._start:5.1f} s",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    def close(self) -> None:
+        if self._enabled:
+            print(file=sys.stderr)
+
+
+def run_scenario(
+    scenario: Scenario, *, meshcat=None, record: bool = False, progress: bool = False
+) -> RunResult:
+    """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
+
+    ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
+    print a progress line on stderr.
+    """
+    from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
+
+    wall_start = time.perf_counter()
+    built = build_diagram(scenario, meshcat=meshcat)
+    diagram = built.diagram
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant_context = built.scene.plant.GetMyMutableContextFromRoot(context)
+    set_initial_state(built.scene.plant, plant_context, scenario)
+    if meshcat is not None:
+        from pushviz_drake.viz.meshcat import add_target_ghost  # noqa: PLC0415
+
+        add_target_ghost(meshcat, scenario, built.scene.footprint)
+        if record:
+            built.visualizer.StartRecording(set_transforms_while_recording=True)
+
+    adapter_context = built.adapter.GetMyContextFromRoot(context)
+    controller = built.controller
+    report = _Progress(duration=scenario.duration, enabled=progress)
+    done_at: list[float] = []
+
+    def monitor(root_context):
+        t = root_context.get_time()
+        phase = Phase(int(adapter_context.get_discrete_state(0).GetAtIndex(0)))
+        if progress:
+            row = controller.GetOutputPort("telemetry").Eval(
+                controller.GetMyContextFromRoot(root_context)
+            )
+            report(t, phase, row[2], row[4])
+        if phase == Phase.DONE:
+            if not done_at:
+                done_at.append(t)
+            if t - done_at[0] >= SETTLE_TIME:
+                return EventStatus.ReachedTermination(diagram, "converged")
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    simulator.AdvanceTo(scenario.duration)
+    report.close()
+    if meshcat is not None and record:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+
+    logs = {name: log.FindLog(context) for name, log in built.loggers.items()}
+    truth = logs["ground_truth"].data().T
+    selection_status = built.selector.GetOutputPort("selection").Eval(
+        built.selector.GetMyContextFromRoot(context)
+    )
+    result = RunResult(
+        scenario=scenario,
+        times=logs["ground_truth"].sample_times(),
+        object_poses=truth[:, 0:3],
+        pusher_poses=truth[:, 3:].reshape(len(truth), -1, 3),
+        controller=logs["controller"].data().T,
+        adapter=logs["adapter"].data().T,
+        sim_time=context.get_time(),
+        wall_time=time.perf_counter() - wall_start,
+        frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
+        converged_time=done_at[0] if done_at else None,
+        selection_message=selection_status.message,
+        selection=selection_status.selection,
+        target_image=built.target_image,
+    )
+    result.metrics = run_metrics(result)
+    return result

@@ -1,0 +1,509 @@
+"""Image features from ArUco marker corners: the one code path of every feature source.
+
+Two steps, kept apart so that rendered and projected mode share the second one:
+
+1. :func:`detect_markers` (rendered mode) finds the ArUco markers of an RGB image and returns
+   their corners in *pixels* (u right, v down; the centre of pixel (row i, column j) is at
+   (u, v) = (j, i), OpenCV's and Drake's ``CameraInfo`` convention), in OpenCV's corner order.
+   In projected mode :func:`pushviz_drake.perception.projected.project_corners` produces the
+   same dictionary by exact pinhole projection.
+2. :func:`features_from_corners` turns such a dictionary into :class:`ImageFeatures` in the
+   right-handed image frame (x = u right, y = -v up, pixels), using only the markers' known
+   layout in their bodies' own frames (object geometry, not camera calibration).
+
+The object's features come from one homography ``H`` (object top-face metres -> image-frame
+pixels) fitted by least squares to all corners of the detected object markers. At least
+``ExtractionConfig.min_object_markers`` (default 2) markers are required: with a single marker
+the four corners determine ``H`` exactly, leaving no redundancy to check it against, and the
+extrapolation from one small square to the whole footprint amplifies corner noise; set the
+minimum to 1 to accept it anyway. The fit is rejected (``valid`` False) when its RMS corner
+reprojection error exceeds ``ExtractionConfig.max_reprojection_error_px`` (default 2 px; a clean
+fit at 1280 x 960 is below 0.3 px), after dropping, while enough markers remain, the marker
+that fits worst (a partly occluded or mis-refined marker). It is also rejected when ``H`` does
+not keep the footprint's orientation or sends part of it through the horizon: with a camera
+above the table the plane-to-image map always keeps orientation in the y-up image frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from pushviz_drake.core.angles import pixel_to_image
+from pushviz_drake.core.homography import apply_homography, homography_jacobian, map_direction
+from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
+from pushviz_drake.perception.markers import ARUCO_DICTIONARY, MarkerLayout
+
+#: cv2.aruco corner refinement methods by name ("edges" adds :func:`refine_marker_edges` to
+#: "contour").
+REFINEMENT_METHODS = {
+    "none": cv2.aruco.CORNER_REFINE_NONE,
+    "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+    "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
+    "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG,
+    "edges": cv2.aruco.CORNER_REFINE_CONTOUR,
+}
+
+
+@dataclass(frozen=True)
+class ExtractionConfig:
+    """Acceptance thresholds of :func:`features_from_corners`."""
+
+    #: Fewest object markers whose corners fit the object homography (1 allows a single one).
+    min_object_markers: int = 2
+    #: Largest accepted RMS reprojection error of the object's marker corners (px).
+    max_reprojection_error_px: float = 2.0
+    #: Smallest accepted image area of one marker (px^2); smaller quads are ignored as noise.
+    min_marker_area_px2: float = 16.0
+
+
+DEFAULT_CONFIG = ExtractionConfig()
+
+
+class MarkerDetector:
+    """An ``cv2.aruco.ArucoDetector`` for the project's dictionary, built once and reused.
+
+    ``refinement`` picks the sub-pixel corner refinement (see :data:`REFINEMENT_METHODS`).
+    The default ``"edges"`` runs ArUco's ``CORNER_REFINE_SUBPIX`` (``cornerSubPix``, half
+    window ``refinement_window`` px, further capped by OpenCV at 0.3 module) and then
+    :func:`refine_marker_edges`, which fits a straight line to each of the marker's four
+    outer edges and intersects them. Measured corner errors (RMS / max, px) on supersampled
+    synthetic warps at 1280 x 960: none 0.77 / 1.95, subpix(w5) 0.47 / 3.1, subpix(w3)
+    0.24 / 0.62, contour 0.78 / 1.54, apriltag 0.63 / 1.17 (a +0.5 px bias: AprilTag's
+    pixel-corner convention), edges 0.04 / 0.19. ``cornerSubPix`` finds the corner of an
+    "L" (not an "X") junction with a bias along the diagonal; the line fits average over
+    the whole edge and are not pulled by the marker's inner cells.
+    """
+
+    def __init__(
+        self,
+        *,
+        dictionary: str = ARUCO_DICTIONARY,
+        refinement: str = "edges",
+        refinement_window: int = 3,
+        refinement_max_iterations: int = 50,
+        refinement_min_accuracy: float = 0.01,
+    ) -> None:
+        if refinement not in REFINEMENT_METHODS:
+            raise ValueError(f"refinement must be one of {sorted(REFINEMENT_METHODS)}")
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = REFINEMENT_METHODS[refinement]
+        params.cornerRefinementWinSize = int(refinement_window)
+        params.cornerRefinementMaxIterations = int(refinement_max_iterations)
+        params.cornerRefinementMinAccuracy = float(refinement_min_accuracy)
+        self._dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary))
+        self._detector = cv2.aruco.ArucoDetector(self._dictionary, params)
+        self._edges = refinement == "edges"
+
+    def detect(self, rgb: np.ndarray) -> dict[int, np.ndarray]:
+        """Marker id -> (4, 2) pixel corners (u, v), OpenCV order, of one image.
+
+        ``rgb`` is an (H, W, 3) RGB or (H, W, 4) RGBA (Drake's ``ImageRgba8U.data``) or (H, W)
+        grey image, uint8 (other dtypes are clipped to [0, 255]). When an id is found more
+        than once, the largest quad is kept. Never raises on image content: an image without
+        markers gives an empty dict.
+        """
+        grey = _to_grey(rgb)
+        corners, ids, _ = self._detector.detectMarkers(grey)
+        found: dict[int, np.ndarray] = {}
+        if ids is None:
+            return found
+        for quad, marker_id in zip(corners, ids.reshape(-1), strict=True):
+            quad = np.asarray(quad, dtype=float).reshape(4, 2)
+            key = int(marker_id)
+            if key not in found or abs(_quad_area(quad)) > abs(_quad_area(found[key])):
+                found[key] = quad
+        if self._edges and found:
+            keys = list(found)
+            refined = refine_marker_edges(grey.astype(np.float32), np.stack(list(found.values())))
+            found = dict(zip(keys, refined, strict=True))
+        return found
+
+
+#: :func:`refine_marker_edges` tuning: profile half-length (marker modules), sample spacing
+#: along the normal (px), fraction of each edge skipped at either end, most profiles per edge,
+#: and how far (px) a corner may move before the refinement is distrusted.
+EDGE_PROFILE_MODULES = 0.8
+EDGE_PROFILE_STEP_PX = 0.5
+EDGE_END_FRACTION = 0.12
+EDGE_MAX_PROFILES = 60
+EDGE_MAX_SHIFT_PX = 6.0
+
+
+def refine_marker_edges(
+    grey: np.ndarray, quads: np.ndarray, *, iterations: int = 2, min_contrast: float = 10.0
+) -> np.ndarray:
+    """Sub-pixel corners of markers by fitting straight lines to their four outer edges.
+
+    ``grey``: (H, W) image (float32 preferred), pixel centres at integer coordinates.
+    ``quads``: (M, 4, 2) or (4, 2) pixel corners in OpenCV order (from ArUco). Returns the
+    refined corners in the same shape.
+
+    For each edge, intensity profiles are sampled (bilinear) along the outward normal at up
+    to one point per pixel of edge length, skipping ``EDGE_END_FRACTION`` at both ends. A
+    profile spans +-``EDGE_PROFILE_MODULES`` marker modules (a module is a sixth of the
+    marker's extent across that edge), so it stays in the black border inside and in the
+    white quiet zone outside even when the quiet zone is less than a module wide, as between
+    neighbouring object markers. The edge point is where the profile first rises through the
+    mean of its darkest inside and brightest outside values (linear interpolation), which is
+    unbiased for any symmetric blur. Profiles with too little contrast (below
+    ``min_contrast`` grey levels or half the edge's median contrast: occlusion, glare) are
+    dropped, a total-least-squares line is fitted, points beyond 3 robust sigmas are
+    rejected and the line refitted; adjacent lines are intersected. Edges are straight under
+    a pinhole camera, so the fit averages over the whole edge instead of a corner window.
+    A marker keeps its input corners when an edge has fewer than 4 usable profiles or a
+    corner would move by more than ``EDGE_MAX_SHIFT_PX``.
+    """
+    grey = np.asarray(grey, dtype=np.float32)
+    quads = np.asarray(quads, dtype=float)
+    single = quads.ndim == 2
+    original = quads.reshape(-1, 4, 2)
+    quad = original
+    ok = np.ones(len(quad), dtype=bool)
+    for _ in range(iterations):
+        start = quad
+        end = np.roll(quad, -1, axis=1)
+        length = np.linalg.norm(end - start, axis=2)  # (M, 4)
+        ok &= np.all(length >= 4.0, axis=1)
+        tangent = (end - start) / np.maximum(length, 1e-9)[..., None]
+        normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)  # outward, OpenCV order
+        opposite = 0.5 * (np.roll(quad, -2, axis=1) + np.roll(quad, -3, axis=1))
+        module = np.abs(np.sum((opposite - start) * normal, axis=2)) / 6.0
+        half = np.clip(EDGE_PROFILE_MODULES * module, 1.5, 8.0)  # (M, 4) px
+        unit = np.linspace(-1.0, 1.0, 2 * int(np.ceil(half.max() / EDGE_PROFILE_STEP_PX)) + 1)
+        inside_half = unit <= 0.0
+        count = int(np.clip(length.max(), 8, EDGE_MAX_PROFILES))
+        along = np.linspace(EDGE_END_FRACTION, 1.0 - EDGE_END_FRACTION, count)
+        base = start[:, :, None, :] + along[None, None, :, None] * (end - start)[:, :, None, :]
+        offsets = half[..., None] * unit  # (M, 4, k)
+        x = base[..., None, 0] + offsets[:, :, None, :] * normal[:, :, None, None, 0]
+        y = base[..., None, 1] + offsets[:, :, None, :] * normal[:, :, None, None, 1]
+        profile = cv2.remap(
+            grey,
+            x.reshape(-1, len(unit)).astype(np.float32),
+            y.reshape(-1, len(unit)).astype(np.float32),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        ).reshape(x.shape)  # (M, 4, m, k)
+        inside = profile[..., inside_half].min(axis=-1)
+        outside = profile[..., ~inside_half].max(axis=-1)
+        contrast = outside - inside
+        level = 0.5 * (inside + outside)
+        first = np.argmax(profile >= level[..., None], axis=-1)
+        i = np.clip(first, 1, len(unit) - 1)[..., None]
+        v0 = np.take_along_axis(profile, i - 1, axis=-1)[..., 0]
+        v1 = np.take_along_axis(profile, i, axis=-1)[..., 0]
+        rising = v1 > v0
+        fraction = (level - v0) / np.where(rising, v1 - v0, 1.0)
+        step = (offsets[..., 1] - offsets[..., 0])[..., None]
+        shift = unit[i[..., 0] - 1] * half[..., None] + fraction * step  # (M, 4, m) px
+        usable = (
+            (first > 0)
+            & rising
+            & (contrast > min_contrast)
+            & (contrast > 0.5 * np.median(contrast, axis=-1, keepdims=True))
+        )
+        points = base + shift[..., None] * normal[:, :, None, :]  # (M, 4, m, 2)
+        line = _fit_lines(points, usable)
+        residual = np.abs(np.sum(points * line[..., None, :2], axis=-1) + line[..., None, 2])
+        robust = 1.4826 * np.nanmedian(np.where(usable, residual, np.nan), axis=-1)
+        usable &= residual <= np.maximum(3.0 * np.nan_to_num(robust), 0.05)[..., None]
+        ok &= np.all(usable.sum(axis=-1) >= 4, axis=1)
+        line = _fit_lines(points, usable)
+        corner = np.cross(np.roll(line, 1, axis=1), line)  # edge (k - 1, k) meets (k, k + 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            refined = corner[..., :2] / corner[..., 2:]
+        ok &= np.all(np.abs(corner[..., 2]) > 1e-12, axis=1)
+        ok &= np.all(np.isfinite(refined), axis=(1, 2))
+        ok &= np.all(np.linalg.norm(refined - original, axis=2) <= EDGE_MAX_SHIFT_PX, axis=1)
+        quad = np.where(ok[:, None, None], np.nan_to_num(refined), original)
+    return quad[0] if single else quad
+
+
+def _fit_lines(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Homogeneous lines (a, b, c), a^2 + b^2 = 1: weighted total least squares.
+
+    ``points``: (..., m, 2); ``weights``: (..., m) (0/1 masks). Returns (..., 3).
+    """
+    w = weights.astype(float)
+    total = np.maximum(w.sum(axis=-1), 1e-12)
+    centre = np.sum(w[..., None] * points, axis=-2) / total[..., None]
+    d = (points - centre[..., None, :]) * np.sqrt(w)[..., None]
+    scatter = np.einsum("...mi,...mj->...ij", d, d)
+    _, vectors = np.linalg.eigh(scatter)  # ascending: the normal has the smaller eigenvalue
+    normal = vectors[..., :, 0]
+    return np.concatenate([normal, -np.sum(normal * centre, axis=-1, keepdims=True)], axis=-1)
+
+
+def _to_grey(image: np.ndarray) -> np.ndarray:
+    """uint8 (H, W) grey image from an RGB, RGBA or grey array (or a Drake Image)."""
+    if not isinstance(image, np.ndarray) and hasattr(image, "data"):
+        image = image.data
+    image = np.asarray(image)
+    if image.dtype != np.uint8:
+        image = np.clip(image, 0, 255).astype(np.uint8)
+    if image.ndim == 3 and image.shape[2] == 1:
+        image = image[:, :, 0]
+    if image.ndim == 2:
+        return np.ascontiguousarray(image)
+    if image.ndim == 3 and image.shape[2] == 3:
+        return cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2GRAY)
+    if image.ndim == 3 and image.shape[2] == 4:
+        return cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGBA2GRAY)
+    raise ValueError(f"expected an (H, W), (H, W, 3) or (H, W, 4) image, got {image.shape}")
+
+
+def _quad_area(quad: np.ndarray) -> float:
+    """Shoelace area of a (4, 2) quad, signed positive for CCW vertices in a y-up frame."""
+    x, y = quad[:, 0], quad[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _marker_area(quad_img: np.ndarray) -> float:
+    """Image area (px^2) of a marker's image-frame corners; negative when mirrored.
+
+    OpenCV's corner order runs clockwise in the marker's own y-up frame, so a marker seen
+    from above is clockwise in the y-up image frame too.
+    """
+    return -_quad_area(quad_img)
+
+
+_DEFAULT_DETECTOR: MarkerDetector | None = None
+
+
+def detect_markers(
+    rgb: np.ndarray, *, detector: MarkerDetector | None = None
+) -> dict[int, np.ndarray]:
+    """Marker id -> (4, 2) pixel corners (u, v) of ``rgb`` (see :meth:`MarkerDetector.detect`).
+
+    Uses ``detector`` or a module-wide default one built on first use.
+    """
+    global _DEFAULT_DETECTOR
+    if detector is None:
+        if _DEFAULT_DETECTOR is None:
+            _DEFAULT_DETECTOR = MarkerDetector()
+        detector = _DEFAULT_DETECTOR
+    return detector.detect(rgb)
+
+
+def _normalising_transform(points: np.ndarray) -> np.ndarray:
+    """Hartley's similarity: centroid to the origin, RMS distance from it sqrt(2)."""
+    mean = points.mean(axis=0)
+    scale = np.sqrt(np.mean(np.sum((points - mean) ** 2, axis=1)))
+    k = np.sqrt(2.0) / scale if scale > 0 else 1.0
+    return np.array([[k, 0.0, -k * mean[0]], [0.0, k, -k * mean[1]], [0.0, 0.0, 1.0]])
+
+
+def _fit_homography(
+    body: np.ndarray, image: np.ndarray, *, iterations: int = 10
+) -> np.ndarray | None:
+    """Least-squares homography body (m) -> image (px) over all point pairs, or None.
+
+    Normalised DLT (Hartley), then, with more than 4 pairs, Levenberg-Marquardt on the
+    image-space reprojection error (the maximum-likelihood fit for i.i.d. Gaussian corner
+    noise). Plain float64 NumPy: on exact correspondences the result is exact to ~1e-9 px
+    (``cv2.findHomography`` stops at ~1e-5 px).
+    """
+    T_b = _normalising_transform(body)
+    T_i = _normalising_transform(image)
+    b = apply_homography(T_b, body)
+    q = apply_homography(T_i, image)
+    n = len(b)
+    ones, zeros = np.ones(n), np.zeros(n)
+    A = np.zeros((2 * n, 9))
+    A[0::2] = np.column_stack(
+        [b[:, 0], b[:, 1], ones, zeros, zeros, zeros, *(-q[:, :1] * b).T, -q[:, 0]]
+    )
+    A[1::2] = np.column_stack(
+        [zeros, zeros, zeros, b[:, 0], b[:, 1], ones, *(-q[:, 1:] * b).T, -q[:, 1]]
+    )
+    try:
+        _, singular, vt = np.linalg.svd(A)
+    except np.linalg.LinAlgError:
+        return None
+    if singular.size >= 8 and singular[7] < 1e-12 * singular[0]:
+        return None  # degenerate configuration (e.g. collinear points)
+    Hn = vt[-1].reshape(3, 3)
+    if abs(Hn[2, 2]) < 1e-12:
+        return None
+    Hn = Hn / Hn[2, 2]
+    if n > 4:
+        Hn = _refine(Hn, b, q, iterations)
+    H = np.linalg.solve(T_i, Hn @ T_b)
+    if not np.all(np.isfinite(H)) or abs(H[2, 2]) < 1e-300:
+        return None
+    return H / H[2, 2]
+
+
+def _refine(H: np.ndarray, b: np.ndarray, q: np.ndarray, iterations: int) -> np.ndarray:
+    """Levenberg-Marquardt on H's 8 free entries (H[2, 2] = 1) minimising |H(b) - q|^2."""
+    h = H.reshape(-1)[:8].copy()
+
+    def residual_and_jacobian(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, y = b[:, 0], b[:, 1]
+        w = h[6] * x + h[7] * y + 1.0
+        u = (h[0] * x + h[1] * y + h[2]) / w
+        v = (h[3] * x + h[4] * y + h[5]) / w
+        J = np.zeros((2 * len(b), 8))
+        J[0::2, 0:3] = np.column_stack([x, y, np.ones_like(x)]) / w[:, None]
+        J[1::2, 3:6] = J[0::2, 0:3]
+        J[0::2, 6:8] = -(u / w)[:, None] * b
+        J[1::2, 6:8] = -(v / w)[:, None] * b
+        r = np.empty(2 * len(b))
+        r[0::2] = u - q[:, 0]
+        r[1::2] = v - q[:, 1]
+        return r, J
+
+    r, J = residual_and_jacobian(h)
+    cost = r @ r
+    damping = 1e-3
+    for _ in range(iterations):
+        g = J.T @ r
+        N = J.T @ J
+        step = np.linalg.solve(N + damping * np.diag(np.diag(N) + 1e-12), -g)
+        r_new, J_new = residual_and_jacobian(h + step)
+        cost_new = r_new @ r_new
+        if cost_new < cost:
+            h, r, J = h + step, r_new, J_new
+            converged = cost - cost_new <= 1e-14 * max(cost, 1e-30)
+            cost = cost_new
+            damping *= 0.1
+            if converged:
+                break
+        else:
+            damping *= 10.0
+    return np.append(h, 1.0).reshape(3, 3)
+
+
+def _keeps_orientation(H: np.ndarray, points: np.ndarray) -> bool:
+    """True when ``H`` is orientation-preserving on all ``points`` and none cross the horizon."""
+    w = np.hstack([points, np.ones((len(points), 1))]) @ H[2]
+    if not (np.all(w > 0) or np.all(w < 0)):
+        return False
+    return all(np.linalg.det(homography_jacobian(H, p)) > 0 for p in points)
+
+
+def _rms(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> float:
+    """RMS distance (px) between ``H(body)`` and ``image``."""
+    return float(np.sqrt(np.mean(np.sum((apply_homography(H, body) - image) ** 2, axis=1))))
+
+
+def _pusher_features(
+    corners_img: np.ndarray | None, layout: MarkerLayout, config: ExtractionConfig
+) -> PusherFeatures:
+    """Features of one pusher from its marker's image-frame corners (or invalid)."""
+    if corners_img is None:
+        return PusherFeatures()
+    body = layout.markers[0].corners()
+    if _marker_area(corners_img) < config.min_marker_area_px2:  # also rejects mirrored quads
+        return PusherFeatures()
+    H = _fit_homography(body, corners_img)
+    if H is None or not _keeps_orientation(H, body):
+        return PusherFeatures()
+    centre = np.zeros(2)
+    return PusherFeatures(
+        valid=True,
+        position=apply_homography(H, centre),
+        heading=map_direction(H, centre, np.array([1.0, 0.0])),
+    )
+
+
+def features_from_corners(
+    corners_px: Mapping[int, np.ndarray],
+    *,
+    object_layout: MarkerLayout,
+    footprint: np.ndarray,
+    pusher_layouts: Sequence[MarkerLayout],
+    config: ExtractionConfig = DEFAULT_CONFIG,
+) -> ImageFeatures:
+    """ImageFeatures (image frame, px) from marker corners in pixels.
+
+    Args:
+        corners_px: marker id -> (4, 2) (or (1, 4, 2)) pixel corners (u, v), OpenCV order, as
+            returned by :func:`detect_markers` or ``project_corners``. Unknown ids are ignored.
+        object_layout: the object's markers in its body frame O (m).
+        footprint: (N, 2) footprint polygon in O (m), CCW; its image is the contour.
+        pusher_layouts: (left, right) pusher layouts, one marker each, in each pusher's frame.
+        config: acceptance thresholds.
+
+    Returns:
+        ImageFeatures. When the object fit is rejected, ``valid`` is False and the object
+        fields keep their defaults except ``num_object_markers`` (markers used in the last
+        fit attempt: detected ones minus dropped outliers) and ``reprojection_error`` (px, NaN
+        when no fit was possible). Pusher features are independent of the object's validity.
+        Never raises on the content of ``corners_px``.
+    """
+    corners_img = {}
+    for marker_id, quad in corners_px.items():
+        quad = np.asarray(quad, dtype=float).reshape(-1, 2)
+        if quad.shape != (4, 2) or not np.all(np.isfinite(quad)):
+            continue
+        corners_img[int(marker_id)] = pixel_to_image(quad)
+
+    # One entry per layout; without layouts, ImageFeatures' default (two invalid pushers).
+    pushers = (
+        tuple(
+            _pusher_features(corners_img.get(layout.markers[0].marker_id), layout, config)
+            for layout in pusher_layouts
+        )
+        or ImageFeatures().pushers
+    )
+
+    body_by_id = object_layout.corners_by_id()
+    used = [
+        i
+        for i in body_by_id
+        if i in corners_img and _marker_area(corners_img[i]) >= config.min_marker_area_px2
+    ]
+    footprint = np.asarray(footprint, dtype=float)
+    error = float("nan")
+    while len(used) >= max(1, config.min_object_markers):
+        body = np.vstack([body_by_id[i] for i in used])
+        image = np.vstack([corners_img[i] for i in used])
+        H = _fit_homography(body, image)
+        if H is None:
+            break
+        error = _rms(H, body, image)
+        if error <= config.max_reprojection_error_px:
+            if not _keeps_orientation(H, np.vstack([footprint, body])):
+                break
+            return ImageFeatures(
+                valid=True,
+                object_homography=H,
+                centre=apply_homography(H, np.zeros(2)),
+                contour=apply_homography(H, footprint),
+                pushers=pushers,
+                num_object_markers=len(used),
+                reprojection_error=error,
+            )
+        if len(used) <= config.min_object_markers:
+            break
+        # Drop the marker that fits worst and try again.
+        per_marker = [_rms(H, body_by_id[i], corners_img[i]) for i in used]
+        used.pop(int(np.argmax(per_marker)))
+    return ImageFeatures(
+        valid=False, pushers=pushers, num_object_markers=len(used), reprojection_error=error
+    )
+
+
+def extract_features(
+    rgb: np.ndarray,
+    *,
+    detector: MarkerDetector | None = None,
+    object_layout: MarkerLayout,
+    footprint: np.ndarray,
+    pusher_layouts: Sequence[MarkerLayout],
+    config: ExtractionConfig = DEFAULT_CONFIG,
+) -> ImageFeatures:
+    """:func:`detect_markers` then :func:`features_from_corners` on one RGB(A) image."""
+    corners = detect_markers(rgb, detector=detector)
+    return features_from_corners(
+        corners,
+        object_layout=object_layout,
+        footprint=footprint,
+        pusher_layouts=pusher_layouts,
+        config=config,
+    )

@@ -1,0 +1,126 @@
+"""The *projected* feature source: exact pinhole projection of the markers, no rendering.
+
+Plant side (it reads ground truth: the bodies' poses and the camera). It produces the same
+marker-corner dictionary as :func:`pushviz_drake.perception.extract.detect_markers` does from
+a rendered image (id -> (4, 2) pixel corners (u, v), OpenCV order, pixel centres at integer
+coordinates as in Drake's ``CameraInfo``), so that
+:func:`pushviz_drake.perception.extract.features_from_corners` turns both into
+:class:`~pushviz_drake.perception.features.ImageFeatures` with identical downstream code.
+
+Each marker lies in its body's top face: body-frame corners (x, y) (metres, from the layout)
+at height z = the body's height above its frame origin, which sits at table level. The
+projection models neither occlusion nor image noise; a marker with any corner behind the
+camera or outside the image rectangle is dropped, as the detector would miss it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pushviz_drake.core.camera_model import PinholeCamera
+from pushviz_drake.perception.extract import DEFAULT_CONFIG, ExtractionConfig, features_from_corners
+from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.perception.markers import MarkerLayout
+
+
+def body_pose_matrix(pose) -> np.ndarray:
+    """X_WB as a 4 x 4 array from a 4 x 4 array, a pydrake ``RigidTransform`` or (x, y, yaw).
+
+    ``(x, y, yaw)``: planar pose (m, m, rad) of a body frame whose origin is on the table
+    (z = 0) and whose z axis is the world's.
+    """
+    if hasattr(pose, "GetAsMatrix4"):
+        return np.asarray(pose.GetAsMatrix4(), dtype=float)
+    array = np.asarray(pose, dtype=float)
+    if array.shape == (4, 4):
+        return array
+    if array.shape == (3,):
+        x, y, yaw = array
+        c, s = np.cos(yaw), np.sin(yaw)
+        X = np.eye(4)
+        X[:2, :2] = [[c, -s], [s, c]]
+        X[:2, 3] = [x, y]
+        return X
+    raise ValueError(f"a pose is a 4 x 4 transform or (x, y, yaw), got shape {array.shape}")
+
+
+def _project_layout(
+    camera: PinholeCamera, X_WB: np.ndarray, height: float, layout: MarkerLayout
+) -> dict[int, np.ndarray]:
+    """Visible markers of one body: id -> (4, 2) pixel corners."""
+    found = {}
+    for marker_id, corners_B in layout.corners_by_id().items():
+        p_B = np.column_stack([corners_B, np.full(4, float(height)), np.ones(4)])
+        p_W = (p_B @ X_WB.T)[:, :3]
+        if np.all(camera.in_view(p_W)):
+            found[marker_id] = camera.project(p_W)
+    return found
+
+
+def project_corners(
+    camera: PinholeCamera,
+    *,
+    object_pose_W,
+    object_height: float,
+    object_layout: MarkerLayout,
+    pusher_poses: Sequence = (),
+    pusher_height: float = 0.0,
+    pusher_layouts: Sequence[MarkerLayout] = (),
+) -> dict[int, np.ndarray]:
+    """Marker id -> (4, 2) exact pixel corners (u, v), OpenCV order, of the visible markers.
+
+    Args:
+        camera: the (ground-truth) pinhole camera.
+        object_pose_W: X_WO of the object (4 x 4, ``RigidTransform`` or (x, y, yaw) in m, rad).
+        object_height: height of the object's top face above O (m).
+        object_layout: the object's markers in O.
+        pusher_poses: X_WP of each pusher, same forms, in the order of ``pusher_layouts``.
+        pusher_height: height of the pushers' top faces above their frames (m).
+        pusher_layouts: the pushers' layouts (left, right).
+
+    A marker with any corner behind the camera or outside the image
+    (``PinholeCamera.in_view``) is left out.
+    """
+    if len(pusher_poses) != len(pusher_layouts):
+        raise ValueError("give one pusher pose per pusher layout")
+    corners = _project_layout(camera, body_pose_matrix(object_pose_W), object_height, object_layout)
+    for pose, layout in zip(pusher_poses, pusher_layouts, strict=True):
+        corners.update(_project_layout(camera, body_pose_matrix(pose), pusher_height, layout))
+    return corners
+
+
+def projected_features(
+    camera: PinholeCamera,
+    *,
+    object_pose_W,
+    object_height: float,
+    object_layout: MarkerLayout,
+    footprint: np.ndarray,
+    pusher_poses: Sequence = (),
+    pusher_height: float = 0.0,
+    pusher_layouts: Sequence[MarkerLayout] = (),
+    config: ExtractionConfig = DEFAULT_CONFIG,
+) -> ImageFeatures:
+    """:func:`project_corners` then ``features_from_corners``: the projected-mode features.
+
+    ``footprint`` is the (N, 2) object footprint in O (m); other arguments as in
+    :func:`project_corners`.
+    """
+    corners = project_corners(
+        camera,
+        object_pose_W=object_pose_W,
+        object_height=object_height,
+        object_layout=object_layout,
+        pusher_poses=pusher_poses,
+        pusher_height=pusher_height,
+        pusher_layouts=pusher_layouts,
+    )
+    return features_from_corners(
+        corners,
+        object_layout=object_layout,
+        footprint=footprint,
+        pusher_layouts=pusher_layouts,
+        config=config,
+    )

@@ -1,0 +1,193 @@
+"""Contact modelling: plant configuration, hydroelastic properties and friction.
+
+Contact model
+-------------
+Hydroelastic contact. The pushed object and the pushers are *compliant* hydroelastic bodies, the
+table is *rigid*: object-table contact is compliant-rigid, object-pusher (and pusher-pusher)
+contact compliant-compliant. The pushers float :data:`PUSHER_CLEARANCE` above the table, so they
+never touch it (their weight is carried by their planar joints); pusher-table collisions are
+filtered out altogether (:func:`exclude_collisions`).
+
+Parameters (see :data:`OBJECT_HYDROELASTIC_MODULUS` and friends):
+
+- Hydroelastic modulus 1e6 Pa for the object and the pushers: hard rubber, so a ~3 N push presses
+  a box face into a pusher by only ~0.4 mm, while the contact patch is still ~15 mm wide and
+  resolved by several elements, which gives a smooth contact force and normal as the pusher
+  rolls along a face. Resting on the table the box sinks ~2 um. Stiffer values change nothing
+  visible at these forces but make the patch (and so the contact torque) noisier.
+- Resolution hint 8 mm for the pushers' cylinders. Measured (box face pressed 0.4 mm into a
+  pusher): the contact patch is 9.1 cm^2 with 8 mm against 9.7 cm^2 with 4 mm (converged to
+  within ~6 %), while the compliant-compliant patch computation costs half as much (the whole
+  pushing simulation runs ~1.75x real time instead of ~0.9x on a 2-core machine). Boxes and
+  convex prisms do not use a resolution hint (their compliant meshes are exact).
+- Hunt-Crossley dissipation 5 s/m (used by the ``lagged`` approximation): impacts at the 0.1 m/s
+  approach speed are damped within a few steps, so a pusher arriving at a face does not bounce
+  off it; static resting forces are unaffected.
+
+Friction
+--------
+Drake gives each geometry its own Coulomb coefficient and combines a pair as
+mu = 2 mu1 mu2 / (mu1 + mu2) (:func:`combine_friction`). :func:`per_geometry_friction` chooses
+per-geometry values so that the *effective* object-table coefficient equals
+``object.friction_table`` and the effective object-pusher coefficient equals
+``object.friction_pusher``. Static and dynamic coefficients are equal (the discrete SAP-family
+solvers use only the dynamic one).
+
+Discrete solver
+---------------
+``DiscreteContactApproximation.kLagged`` with the scenario's time step (2 ms by default): a
+convex SAP-family approximation with Hunt-Crossley dissipation that treats the stiff compliant
+contacts and the implicit PD drive servos implicitly, so nothing goes unstable at 2 ms.
+Measured on the 3 s straight two-robot push of ``tests/scene/test_push_physics.py`` (2-core
+machine, CPU-time rates, simulated s per s): ``lagged`` 1.9x, box yaw 8e-6 deg, lateral drift
+3e-8 m; ``similar`` 1.7x, yaw 2.6e-3 deg, drift 8.5e-5 m; ``sap`` 1.9x, yaw 2.4e-3 deg, drift
+4.6e-5 m; forward travel equal to 0.3 mm in all three. ``lagged`` is as fast and keeps the
+symmetric push symmetric best. With ``lagged``, 5 ms steps give the same trajectory (to
+1e-6 m) at ~4x real time, 1 ms steps ~1x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Plant discrete contact approximation (see the module docstring).
+DISCRETE_CONTACT_APPROXIMATION = "lagged"
+#: Contact model. ``hydroelastic_with_fallback`` instead of strict ``hydroelastic`` so that a
+#: geometry added later without hydroelastic properties falls back to point contact rather than
+#: throwing mid-simulation; every geometry in this scene has hydroelastic properties.
+CONTACT_MODEL = "hydroelastic_with_fallback"
+
+#: Hydroelastic modulus (Pa) of the pushed object.
+OBJECT_HYDROELASTIC_MODULUS = 1.0e6
+#: Hydroelastic modulus (Pa) of each pusher's cylinder.
+PUSHER_HYDROELASTIC_MODULUS = 1.0e6
+#: Resolution hint (m) of the pushers' compliant cylinder meshes.
+PUSHER_RESOLUTION_HINT = 0.008
+#: Hunt-Crossley dissipation (s/m) of the compliant bodies.
+HUNT_CROSSLEY_DISSIPATION = 5.0
+#: Gap (m) between a pusher's bottom face and the table top.
+PUSHER_CLEARANCE = 0.001
+
+
+def combine_friction(mu1: float, mu2: float) -> float:
+    """Drake's combination of two geometries' Coulomb coefficients: 2 mu1 mu2 / (mu1 + mu2)."""
+    if mu1 + mu2 == 0.0:
+        return 0.0
+    return 2.0 * mu1 * mu2 / (mu1 + mu2)
+
+
+def _partner(mu_own: float, mu_effective: float) -> float:
+    """The coefficient mu2 with combine_friction(mu_own, mu2) == mu_effective."""
+    if mu_effective == 0.0:
+        return 0.0
+    if 2.0 * mu_own <= mu_effective:
+        raise ValueError("no partner coefficient: mu_own must exceed mu_effective / 2")
+    return mu_effective * mu_own / (2.0 * mu_own - mu_effective)
+
+
+@dataclass(frozen=True)
+class FrictionCoefficients:
+    """Per-geometry Coulomb coefficients (static = dynamic)."""
+
+    object: float
+    table: float
+    pusher: float
+
+
+def per_geometry_friction(*, friction_table: float, friction_pusher: float) -> FrictionCoefficients:
+    """Per-geometry coefficients giving the requested *effective* pair coefficients.
+
+    The object takes mu_o = max(friction_table, friction_pusher) (any mu_o > max / 2 works; this
+    choice keeps every coefficient in [min, max] of the inputs, so none is extreme), and the
+    table and pushers take the partner values solving 2 mu_o mu / (mu_o + mu) = target, i.e.
+    mu = target mu_o / (2 mu_o - target). With the defaults (0.3, 0.6): object 0.6, table 0.2,
+    pusher 0.6. The pusher-pusher pair then has mu = pusher coefficient.
+    """
+    if friction_table < 0 or friction_pusher <= 0:
+        raise ValueError("friction_table must be >= 0 and friction_pusher > 0")
+    mu_object = max(friction_table, friction_pusher)
+    return FrictionCoefficients(
+        object=mu_object,
+        table=_partner(mu_object, friction_table),
+        pusher=_partner(mu_object, friction_pusher),
+    )
+
+
+def coulomb_friction(mu: float):
+    """pydrake ``CoulombFriction`` with static = dynamic = ``mu``."""
+    from pydrake.multibody.plant import CoulombFriction  # noqa: PLC0415
+
+    return CoulombFriction(static_friction=mu, dynamic_friction=mu)
+
+
+def plant_config(*, time_step: float):
+    """The ``MultibodyPlantConfig`` of the push scene (see the module docstring)."""
+    from pydrake.multibody.plant import MultibodyPlantConfig  # noqa: PLC0415
+
+    return MultibodyPlantConfig(
+        time_step=time_step,
+        contact_model=CONTACT_MODEL,
+        discrete_contact_approximation=DISCRETE_CONTACT_APPROXIMATION,
+        contact_surface_representation="polygon",
+    )
+
+
+def _compliant_properties(*, modulus: float, resolution_hint: float, mu: float):
+    from pydrake.geometry import (  # noqa: PLC0415
+        AddCompliantHydroelasticProperties,
+        AddContactMaterial,
+        ProximityProperties,
+    )
+
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(
+        resolution_hint=resolution_hint, hydroelastic_modulus=modulus, properties=props
+    )
+    AddContactMaterial(
+        properties=props, dissipation=HUNT_CROSSLEY_DISSIPATION, friction=coulomb_friction(mu)
+    )
+    return props
+
+
+def object_proximity_properties(*, friction):
+    """Compliant hydroelastic properties of the object (``friction``: per-geometry mu)."""
+    return _compliant_properties(
+        modulus=OBJECT_HYDROELASTIC_MODULUS,
+        resolution_hint=0.01,  # ignored for Box and Convex
+        mu=float(friction),
+    )
+
+
+def pusher_proximity_properties(*, friction):
+    """Compliant hydroelastic properties of a pusher's cylinder."""
+    return _compliant_properties(
+        modulus=PUSHER_HYDROELASTIC_MODULUS,
+        resolution_hint=PUSHER_RESOLUTION_HINT,
+        mu=float(friction),
+    )
+
+
+def table_proximity_properties(*, friction):
+    """Rigid hydroelastic properties of the table."""
+    from pydrake.geometry import (  # noqa: PLC0415
+        AddContactMaterial,
+        AddRigidHydroelasticProperties,
+        ProximityProperties,
+    )
+
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(properties=props)
+    AddContactMaterial(properties=props, friction=coulomb_friction(float(friction)))
+    return props
+
+
+def exclude_collisions(plant, scene_graph, bodies_a, bodies_b) -> None:
+    """Filter out collisions between the geometries of ``bodies_a`` and those of ``bodies_b``
+    (after ``plant.Finalize()``)."""
+    from pydrake.geometry import CollisionFilterDeclaration  # noqa: PLC0415
+
+    set_a = plant.CollectRegisteredGeometries(bodies=list(bodies_a))
+    set_b = plant.CollectRegisteredGeometries(bodies=list(bodies_b))
+    scene_graph.collision_filter_manager().Apply(
+        declaration=CollisionFilterDeclaration().ExcludeBetween(set_A=set_a, set_B=set_b)
+    )

@@ -1,0 +1,252 @@
+"""Controller side: direction and pushing-point selection, and the visual servo (24)-(25).
+
+These systems see image features only (and the object's own footprint): no poses, no camera.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
+from pushviz_drake.core.image_state import lyapunov_value
+from pushviz_drake.core.push_points import ContourError
+from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
+from pushviz_drake.perception.features import ImageFeatures
+
+
+@dataclass(frozen=True)
+class SelectionStatus:
+    """The selector's output: the selection, or why there is none yet."""
+
+    selection: Selection | None = None
+    message: str = "waiting for a valid first image"
+
+
+class DirectionAndPointSelector(LeafSystem):
+    """Chooses the motion direction (Sec. 4) and the pushing points (Sec. 5) once.
+
+    .. pydrake_system::
+
+        name: DirectionAndPointSelector
+        input_ports:
+        - features
+        output_ports:
+        - selection
+
+    - ``features``: ``ImageFeatures`` of the current image.
+    - ``selection``: ``SelectionStatus``; its ``selection`` is set at the first frame with
+      valid features and then kept.
+
+    The target features (from the target image, through the same extractor) and the
+    object's footprint in its own frame are constructor parameters.
+    """
+
+    def __init__(
+        self,
+        *,
+        period: float,
+        target_features: ImageFeatures,
+        footprint: np.ndarray,
+        gains: Gains,
+        mu: float,
+        delta_gamma: float,
+        margin: float,
+    ):
+        super().__init__()
+        if not target_features.valid:
+            raise ValueError("the target image has no detectable object")
+        self._target = target_features
+        self._footprint = np.asarray(footprint, dtype=float)
+        self._gains = gains
+        self._mu = float(mu)
+        self._delta_gamma = float(delta_gamma)
+        self._margin = float(margin)
+        self._features = self.DeclareAbstractInputPort(
+            name="features", model_value=AbstractValue.Make(ImageFeatures())
+        )
+        self._state = self.DeclareAbstractState(AbstractValue.Make(SelectionStatus()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._update
+        )
+        self.DeclareStateOutputPort(name="selection", state_index=self._state)
+
+    def _update(self, context, state):
+        status = context.get_abstract_state(int(self._state)).get_value()
+        if status.selection is not None:
+            return
+        features = self._features.Eval(context)
+        if not features.valid:
+            return
+        try:
+            selection = select_task(
+                features.object_homography,
+                self._target.object_homography,
+                self._footprint,
+                gains=self._gains,
+                mu=self._mu,
+                delta_gamma=self._delta_gamma,
+                margin=self._margin,
+            )
+            status = SelectionStatus(selection=selection, message="selected")
+        except (ContourError, ValueError) as e:
+            status = SelectionStatus(selection=None, message=f"no selection: {e}")
+        state.get_mutable_abstract_state(int(self._state)).set_value(status)
+
+
+@dataclass(frozen=True)
+class ServoOutput:
+    """One frame of the servo: what it measured and what it asks the object to do."""
+
+    #: False while there is no selection or the features are invalid (command is zero).
+    active: bool = False
+    #: True once rho_bar and |phi_bar| have been within tolerance (latched; command zero).
+    converged: bool = False
+    geometry: ServoGeometry | None = None
+    command: ObjectCommand | None = None
+
+
+#: Telemetry layout of the controller (one row per camera frame).
+CONTROLLER_TELEMETRY = (
+    "active",
+    "converged",
+    "rho_bar",
+    "alpha_bar",
+    "phi_bar",
+    "psi_bar",
+    "v",
+    "omega",
+    "v_raw",
+    "omega_raw",
+    "lyapunov",
+)
+
+
+class VisualServoController(LeafSystem):
+    """The control law (24)-(25) with the forward-motion limits (42)-(44), in the image.
+
+    .. pydrake_system::
+
+        name: VisualServoController
+        input_ports:
+        - features
+        - selection
+        output_ports:
+        - servo
+        - telemetry
+
+    - ``features``: ``ImageFeatures`` of the current image; ``selection``: ``SelectionStatus``.
+    - ``servo``: ``ServoOutput``: the image state, the image lever arms and the object command
+      (v in px/s, omega in rad/s) after (43)-(44) and the pusher speed cap ``max_speed_px``
+      (px/s; the scenario's m/s cap divided by the documented ``speed_scale``).
+    - ``telemetry``: vector, see ``CONTROLLER_TELEMETRY``.
+
+    Stops (command zero, latched in state) when rho_bar < ``rho_tolerance`` (px) and
+    |phi_bar| < ``phi_tolerance`` (rad).
+    """
+
+    def __init__(
+        self,
+        *,
+        period: float,
+        target_features: ImageFeatures,
+        gains: Gains,
+        max_speed_px: float,
+        rho_tolerance: float,
+        phi_tolerance: float,
+    ):
+        super().__init__()
+        self._target = target_features
+        self._gains = gains
+        self._max_speed_px = float(max_speed_px)
+        self._rho_tolerance = float(rho_tolerance)
+        self._phi_tolerance = float(phi_tolerance)
+        self._features = self.DeclareAbstractInputPort(
+            name="features", model_value=AbstractValue.Make(ImageFeatures())
+        )
+        self._selection = self.DeclareAbstractInputPort(
+            name="selection", model_value=AbstractValue.Make(SelectionStatus())
+        )
+        self._converged = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._update
+        )
+        prerequisites = {
+            self._features.ticket(),
+            self._selection.ticket(),
+            self.xd_ticket(),
+        }
+        self._servo = self.DeclareAbstractOutputPort(
+            name="servo",
+            alloc=lambda: AbstractValue.Make(ServoOutput()),
+            calc=self._calc_servo,
+            prerequisites_of_calc=prerequisites,
+        )
+        self.DeclareVectorOutputPort(
+            name="telemetry",
+            model_value=BasicVector(len(CONTROLLER_TELEMETRY)),
+            calc=self._calc_telemetry,
+            prerequisites_of_calc={self._servo.cache_entry().ticket()},
+        )
+
+    def _measure(self, context) -> ServoOutput:
+        features = self._features.Eval(context)
+        selection = self._selection.Eval(context).selection
+        converged = bool(context.get_discrete_state(self._converged).GetAtIndex(0) > 0.5)
+        if selection is None or not features.valid:
+            return ServoOutput(active=False, converged=converged)
+        geometry = servo_geometry(
+            features.object_homography, self._target.object_homography, selection
+        )
+        command = servo_command(
+            geometry.state,
+            self._gains,
+            r_left=geometry.r_left,
+            r_right=geometry.r_right,
+            r_left_x=geometry.r_left_x,
+            r_right_x=geometry.r_right_x,
+            max_speed=self._max_speed_px,
+        )
+        if converged:
+            command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)
+        return ServoOutput(active=True, converged=converged, geometry=geometry, command=command)
+
+    def _within_tolerance(self, geometry: ServoGeometry) -> bool:
+        s = geometry.state
+        return s.rho_bar < self._rho_tolerance and abs(s.phi_bar) < self._phi_tolerance
+
+    def _update(self, context, discrete_state):
+        out = self._measure(context)
+        if out.active and not out.converged and self._within_tolerance(out.geometry):
+            discrete_state.get_mutable_vector(self._converged).SetAtIndex(0, 1.0)
+
+    def _calc_servo(self, context, output):
+        output.set_value(self._measure(context))
+
+    def _calc_telemetry(self, context, output):
+        out = self._servo.Eval(context)
+        row = np.full(len(CONTROLLER_TELEMETRY), math.nan)
+        row[0], row[1] = float(out.active), float(out.converged)
+        if out.geometry is not None:
+            s, c = out.geometry.state, out.command
+            row[2:] = [
+                s.rho_bar,
+                s.alpha_bar,
+                s.phi_bar,
+                s.psi_bar,
+                c.v,
+                c.omega,
+                c.v_raw,
+                c.omega_raw,
+                lyapunov_value(
+                    s,
+                    k_rho=self._gains.k_rho,
+                    k_alpha=self._gains.k_alpha,
+                    k_phi=self._gains.k_phi,
+                ),
+            ]
+        output.SetFromVector(row)

@@ -1,0 +1,296 @@
+"""Khepera-like pusher adapter: the approach, then (62)-(64) -> wheel speeds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pushviz_drake.core.approach import (
+    Phase,
+    approach_command,
+    approach_targets,
+    assign_pushers,
+    inflate_polygon,
+    must_yield,
+)
+from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
+from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+
+
+@dataclass(frozen=True)
+class PusherCommands:
+    """Per-robot unicycle commands (m/s, rad/s), indexed like the scene's pushers."""
+
+    v: tuple[float, float] = (0.0, 0.0)
+    omega: tuple[float, float] = (0.0, 0.0)
+    arrived: tuple[bool, bool] = (False, False)
+
+
+#: Telemetry layout of the adapter (one row per camera frame).
+KHEPERA_TELEMETRY = ("phase", "role_of_left_point", "v_0", "omega_0", "v_1", "omega_1")
+
+
+def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
+    """[left, right] wheel angular speeds (rad/s) of a differential drive doing (v, omega)."""
+    half = 0.5 * axle_length * omega
+    return np.array([(v - half) / wheel_radius, (v + half) / wheel_radius])
+
+
+class KheperaPusherAdapter(LeafSystem):
+    """Two differential-drive pushers: approach, then push with (62)-(64).
+
+    .. pydrake_system::
+
+        name: KheperaPusherAdapter
+        input_ports:
+        - features
+        - selection
+        - servo
+        output_ports:
+        - pusher_commands
+        - wheel_speeds_0
+        - wheel_speeds_1
+        - telemetry
+
+    - ``features``: ``ImageFeatures``; ``selection``: ``SelectionStatus``; ``servo``:
+      ``ServoOutput`` of the VisualServoController.
+    - ``pusher_commands``: ``PusherCommands`` (v in m/s, omega in rad/s) for pushers 0 and 1.
+    - ``wheel_speeds_i`` (2,): [left, right] wheel speeds (rad/s) of pusher i.
+    - ``telemetry``: vector, see ``KHEPERA_TELEMETRY``.
+
+    Phases (discrete state, advanced once per frame when both pushers have arrived):
+    TRAVEL -> ALIGN -> CONTACT -> PUSH -> DONE (servo converged). The approach is planned in the
+    object frame, reached through the measured object homography (pusher markers and the
+    object's top face share one plane). Which pusher takes which pushing point is decided at
+    the start by the shorter total distance.
+
+    While pushing, robot i at image position p_i with heading h_i pushes point P_i:
+    v_i = (v + r_ix omega) (62)-(63) plus ``k_contact`` times its image gap to the contact
+    position (an addition to the paper that closes gaps opened by slip), times
+    ``speed_scale`` (m/s per px/s), clipped to [0, ``max_speed``]; omega_i = -k_omega alpha_i
+    (64).
+    """
+
+    def __init__(
+        self,
+        *,
+        period: float,
+        radius: float,
+        wheel_radius: float,
+        axle_length: float,
+        k_omega: float,
+        speed_scale: float,
+        max_speed: float,
+        approach_speed: float,
+        standoff: float,
+        footprint: np.ndarray,
+        clearance: float = 0.03,
+        k_contact: float = 0.0,
+    ):
+        super().__init__()
+        self._radius = float(radius)
+        self._wheel_radius = float(wheel_radius)
+        self._axle_length = float(axle_length)
+        self._k_omega = float(k_omega)
+        self._speed_scale = float(speed_scale)
+        self._max_speed = float(max_speed)
+        self._approach_speed = float(approach_speed)
+        self._standoff = float(standoff)
+        self._k_contact = float(k_contact)
+        self._obstacle = inflate_polygon(np.asarray(footprint, float), self._radius + clearance)
+        self._features = self.DeclareAbstractInputPort(
+            name="features", model_value=AbstractValue.Make(ImageFeatures())
+        )
+        self._selection = self.DeclareAbstractInputPort(
+            name="selection", model_value=AbstractValue.Make(SelectionStatus())
+        )
+        self._servo = self.DeclareAbstractInputPort(
+            name="servo", model_value=AbstractValue.Make(ServoOutput())
+        )
+        # [phase, index of the pusher that takes P_L (-1: not assigned yet)]
+        self._mode = self.DeclareDiscreteState(np.array([float(Phase.TRAVEL), -1.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._update
+        )
+        prerequisites = {
+            self._features.ticket(),
+            self._selection.ticket(),
+            self._servo.ticket(),
+            self.xd_ticket(),
+        }
+        self._commands = self.DeclareAbstractOutputPort(
+            name="pusher_commands",
+            alloc=lambda: AbstractValue.Make(PusherCommands()),
+            calc=self._calc_commands,
+            prerequisites_of_calc=prerequisites,
+        )
+        ticket = {self._commands.cache_entry().ticket()}
+        for i in (0, 1):
+            self.DeclareVectorOutputPort(
+                name=f"wheel_speeds_{i}",
+                model_value=BasicVector(2),
+                calc=lambda context, output, i=i: self._calc_wheels(context, output, i),
+                prerequisites_of_calc=ticket,
+            )
+        self.DeclareVectorOutputPort(
+            name="telemetry",
+            model_value=BasicVector(len(KHEPERA_TELEMETRY)),
+            calc=self._calc_telemetry,
+            prerequisites_of_calc=ticket | {self.xd_ticket()},
+        )
+
+    # -- the one place that decides what the pushers do -------------------------------------
+    def _compute(self, context, phase: Phase, role: int) -> PusherCommands:
+        features = self._features.Eval(context)
+        selection = self._selection.Eval(context).selection
+        if selection is None or not features.valid or phase in (Phase.DONE, Phase.STOPPED):
+            return PusherCommands()
+        if role < 0:
+            role = self._assign(features, selection)
+        points = (selection.push.P_L, selection.push.P_R)
+        normals = (selection.normal_L, selection.normal_R)
+        if phase == Phase.PUSH:
+            return self._push(features, context, selection, role)
+        v, omega, arrived = [0.0, 0.0], [0.0, 0.0], [False, False]
+        positions, headings, remaining = np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2)
+        H = features.object_homography
+        H_inv = invert_homography(H)
+        for robot in (0, 1):
+            which = 0 if robot == role else 1  # 0: P_L, 1: P_R
+            pusher = features.pushers[robot]
+            if not pusher.valid:
+                continue
+            position = apply_homography(H_inv, pusher.position)
+            heading = unmap_direction(H, position, pusher.heading)
+            targets = approach_targets(
+                points[which],
+                normals[which],
+                selection.y_O,
+                radius=self._radius,
+                standoff=self._standoff,
+            )
+            positions[robot], headings[robot] = position, heading
+            remaining[robot] = float(np.linalg.norm(targets.standoff - position))
+            v[robot], omega[robot], arrived[robot] = approach_command(
+                phase,
+                position=position,
+                heading=heading,
+                targets=targets,
+                y_O=selection.y_O,
+                obstacle=self._obstacle,
+                max_speed=self._approach_speed,
+            )
+        if phase == Phase.TRAVEL and all(p.valid for p in features.pushers):
+            for robot, stop in enumerate(
+                must_yield(positions, headings, remaining, radius=self._radius)
+            ):
+                if stop:
+                    v[robot] = 0.0
+        return PusherCommands(tuple(v), tuple(omega), tuple(arrived))
+
+    def _assign(self, features: ImageFeatures, selection) -> int:
+        """Index of the pusher that takes P_L: the pairing with the shorter total distance."""
+        H_inv = invert_homography(features.object_homography)
+        positions = np.array([apply_homography(H_inv, p.position) for p in features.pushers])
+        standoffs = tuple(
+            approach_targets(
+                point, normal, selection.y_O, radius=self._radius, standoff=self._standoff
+            ).standoff
+            for point, normal in (
+                (selection.push.P_L, selection.normal_L),
+                (selection.push.P_R, selection.normal_R),
+            )
+        )
+        return assign_pushers(positions, standoffs)[0]
+
+    def _push(self, features: ImageFeatures, context, selection, role: int) -> PusherCommands:
+        servo = self._servo.Eval(context)
+        if not servo.active or servo.converged:
+            return PusherCommands()
+        g, c = servo.geometry, servo.command
+        H = features.object_homography
+        points = (g.P_L, g.P_R)
+        contacts = (
+            apply_homography(H, selection.push.P_L - self._radius * selection.normal_L),
+            apply_homography(H, selection.push.P_R - self._radius * selection.normal_R),
+        )
+        alphas, gaps = [0.0, 0.0], [0.0, 0.0]
+        for which, robot in enumerate((role, 1 - role)):
+            pusher = features.pushers[robot]
+            if not pusher.valid:
+                continue
+            alphas[which] = heading_error(pusher.position, pusher.heading, points[which])
+            depth = float(np.linalg.norm(points[which] - contacts[which]))
+            gaps[which] = float(np.linalg.norm(points[which] - pusher.position)) - depth
+        v_L, w_L, v_R, w_R = unicycle_commands(
+            c.v,
+            c.omega,
+            r_left_x=g.r_left_x,
+            r_right_x=g.r_right_x,
+            alpha_left=alphas[0],
+            alpha_right=alphas[1],
+            k_omega=self._k_omega,
+        )
+        speeds = [
+            float(np.clip((vi + self._k_contact * gap) * self._speed_scale, 0.0, self._max_speed))
+            for vi, gap in ((v_L, gaps[0]), (v_R, gaps[1]))
+        ]
+        v, omega = [0.0, 0.0], [0.0, 0.0]
+        v[role], omega[role] = speeds[0], w_L
+        v[1 - role], omega[1 - role] = speeds[1], w_R
+        return PusherCommands(tuple(v), tuple(omega), (False, False))
+
+    # -- events and outputs ------------------------------------------------------------------
+    def _mode_of(self, context) -> tuple[Phase, int]:
+        phase, role = context.get_discrete_state(self._mode).get_value()
+        return Phase(int(phase)), int(role)
+
+    def _update(self, context, discrete_state):
+        phase, role = self._mode_of(context)
+        selection = self._selection.Eval(context).selection
+        features = self._features.Eval(context)
+        if selection is None or not features.valid:
+            return
+        if role < 0:
+            role = self._assign(features, selection)
+        servo = self._servo.Eval(context)
+        if servo.converged:
+            phase = Phase.DONE
+        elif phase in (Phase.TRAVEL, Phase.ALIGN, Phase.CONTACT):
+            if all(self._compute(context, phase, role).arrived):
+                phase = Phase(int(phase) + 1)
+        discrete_state.get_mutable_vector(self._mode).SetFromVector([float(phase), float(role)])
+
+    def _calc_commands(self, context, output):
+        phase, role = self._mode_of(context)
+        output.set_value(self._compute(context, phase, role))
+
+    def _calc_wheels(self, context, output, i: int):
+        commands = self._commands.Eval(context)
+        output.SetFromVector(
+            wheel_speeds(
+                commands.v[i],
+                commands.omega[i],
+                wheel_radius=self._wheel_radius,
+                axle_length=self._axle_length,
+            )
+        )
+
+    def _calc_telemetry(self, context, output):
+        phase, role = self._mode_of(context)
+        commands = self._commands.Eval(context)
+        output.SetFromVector(
+            [
+                float(phase),
+                float(role),
+                commands.v[0],
+                commands.omega[0],
+                commands.v[1],
+                commands.omega[1],
+            ]
+        )
