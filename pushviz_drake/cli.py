@@ -2,6 +2,9 @@
 
 Subcommands:
 
+* ``pushviz run SCENARIO.yaml``: simulate a scenario; optional replay HTML, figure, JSON.
+* ``pushviz demo``: the paper's first Khepera experiment, outputs in a folder.
+
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
   table (see :mod:`pushviz_drake.core.stability`). Defaults: the paper's Sec. 3.5 scenario.
@@ -246,6 +249,131 @@ def _cmd_check_gains(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------
 
 
+def _add_run(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="simulate one scenario file",
+        description=(
+            "Simulate SCENARIO.yaml headless (the camera's images drive the controller; ground "
+            "truth only scores the run) and write the requested outputs. Exit status 0 when the "
+            "run meets the scenario's success tolerances, 1 when it does not, 2 on bad input."
+        ),
+        formatter_class=_DefaultsFormatter,
+    )
+    p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
+    _add_output_options(p)
+    p.set_defaults(func=_cmd_run)
+
+
+def _add_output_options(p) -> None:
+    p.add_argument("--html", metavar="REPLAY.html", help="write a self-contained Meshcat replay")
+    p.add_argument("--plot", metavar="FIG.png", help="write a figure like the paper's Figs. 12-14")
+    p.add_argument("--json", metavar="RESULT.json", help="write the result metrics as JSON")
+    p.add_argument("--meshcat", action="store_true",
+                   help="serve a live Meshcat view and print its URL")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _add_demo(subparsers) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="run the paper's first Khepera experiment (Fig. 12) and write its outputs",
+        description=(
+            "Run examples/khepera_fig12.yaml (two Khepera-like robots, one uncalibrated camera, "
+            "rendered images) and write replay.html, figure.png and result.json into OUT."
+        ),
+        formatter_class=_DefaultsFormatter,
+    )
+    p.add_argument("which", nargs="?", default="khepera", choices=("khepera",),
+                   help="which robot setup")
+    p.add_argument("--out", default="pushviz-out/demo", help="output folder")
+    p.add_argument("--meshcat", action="store_true",
+                   help="serve a live Meshcat view and print its URL")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=_cmd_demo)
+
+
+def examples_dir():
+    """The project's examples/ folder (next to the package in a source checkout)."""
+    from pathlib import Path  # noqa: PLC0415
+
+    return Path(__file__).resolve().parents[1] / "examples"
+
+
+def _cmd_demo(args) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    scenario = examples_dir() / "khepera_fig12.yaml"
+    if not scenario.is_file():
+        return _error(f"{scenario}: demo scenario not found (run from a source checkout)")
+    out = Path(args.out)
+    args.scenario = str(scenario)
+    args.html = str(out / "replay.html")
+    args.plot = str(out / "figure.png")
+    args.json = str(out / "result.json")
+    status = _cmd_run(args)
+    if status in (0, 1):
+        print(f"demo outputs in {out.resolve()}/: replay.html, figure.png, result.json")
+    return status
+
+
+def _cmd_run(args) -> int:
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from pushviz_drake.scenario import ScenarioError, load_scenario  # noqa: PLC0415
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as e:
+        return _error(str(e))
+    from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
+
+    meshcat = None
+    if args.meshcat or args.html:
+        from pydrake.geometry import Meshcat  # noqa: PLC0415
+
+        meshcat = Meshcat()
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    if not args.quiet:
+        print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
+              f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)
+    try:
+        result = run_scenario(scenario, meshcat=meshcat, record=bool(args.html),
+                              progress=not args.quiet)
+    except (TargetImageError, ValueError) as e:
+        return _error(str(e))
+    m = result.metrics
+    print(
+        f"{scenario.name}: {'SUCCESS' if m['success'] else 'FAILURE'}  position error "
+        f"{100 * m['final_position_error_m']:.2f} cm, yaw error {m['final_yaw_error_deg']:.2f} deg, "
+        f"converged at {m['converged_time_s'] if m['converged_time_s'] is not None else '-'} s, "
+        f"{m['sim_time_s']:.1f} s simulated in {m['wall_time_s']:.1f} s"
+    )
+    if meshcat is not None:
+        from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
+
+        add_traces(meshcat, result)
+        if args.html:
+            print(f"wrote {write_replay_html(meshcat, args.html)}")
+    if args.plot:
+        from pushviz_drake.diagram import initial_image  # noqa: PLC0415
+        from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
+
+        path = plot_run(result, args.plot, footprint=result.footprint,
+                        initial_image=initial_image(scenario))
+        print(f"wrote {path}")
+    if args.json:
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(m, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {path}")
+    if args.meshcat:
+        input("Meshcat is still serving; press Enter to quit. ")
+    return 0 if m["success"] else 1
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
@@ -256,6 +384,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_check_gains(subparsers)
+    _add_run(subparsers)
+    _add_demo(subparsers)
     return parser
 
 

@@ -84,6 +84,11 @@ def target_image(scenario: Scenario) -> np.ndarray:
     return render_image(scenario, object_pose=scenario.object.target_pose, pushers=False)
 
 
+def initial_image(scenario: Scenario) -> np.ndarray:
+    """The camera's first image: object at its initial pose, pushers at their starts."""
+    return render_image(scenario, object_pose=scenario.object.initial_pose, pushers=True)
+
+
 def target_features(
     scenario: Scenario, scene: PushScene
 ) -> tuple[ImageFeatures, np.ndarray | None]:
@@ -299,6 +304,8 @@ class RunResult:
     selection_message: str = ""
     selection: object | None = None
     target_image: np.ndarray | None = None
+    #: (N, 2) object footprint in its own frame (m).
+    footprint: np.ndarray | None = None
     metrics: dict = field(default_factory=dict)
 
     def column(self, name: str) -> np.ndarray:
@@ -408,6 +415,7 @@ def run_scenario(
         selection_message=selection_status.message,
         selection=selection_status.selection,
         target_image=built.target_image,
+        footprint=built.scene.footprint,
     )
     result.metrics = run_metrics(result)
     return result

@@ -16,16 +16,20 @@ pixels) fitted by least squares to all corners of the detected object markers. A
 ``ExtractionConfig.min_object_markers`` (default 2) markers are required: with a single marker
 the four corners determine ``H`` exactly, leaving no redundancy to check it against, and the
 extrapolation from one small square to the whole footprint amplifies corner noise; set the
-minimum to 1 to accept it anyway. The fit is rejected (``valid`` False) when its RMS corner
-reprojection error exceeds ``ExtractionConfig.max_reprojection_error_px`` (default 2 px; a clean
-fit at 1280 x 960 is below 0.3 px), after dropping, while enough markers remain, the marker
-that fits worst (a partly occluded or mis-refined marker). It is also rejected when ``H`` does
-not keep the footprint's orientation or sends part of it through the horizon: with a camera
-above the table the plane-to-image map always keeps orientation in the y-up image frame.
+minimum to 1 to accept it anyway. While more than the minimum remain, the marker that fits
+worst is dropped and ``H`` refitted as long as its own RMS corner error exceeds
+``ExtractionConfig.marker_outlier_px`` (1 px) or the total one exceeds
+``ExtractionConfig.max_reprojection_error_px`` (2 px): a partly occluded or mis-refined
+marker. (Clean fits on rendered 1280 x 960 and 640 x 480 frames: total RMS <= 0.4 px, worst
+marker <= 0.7 px.) The fit is rejected (``valid`` False) when the total RMS still exceeds
+``max_reprojection_error_px``, or when ``H`` does not keep the orientation of the footprint or
+sends part of it through the horizon: with a camera above the table the plane-to-image map
+always keeps orientation in the y-up image frame.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -33,7 +37,7 @@ import cv2
 import numpy as np
 
 from pushviz_drake.core.angles import pixel_to_image
-from pushviz_drake.core.homography import apply_homography, homography_jacobian, map_direction
+from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.perception.markers import ARUCO_DICTIONARY, MarkerLayout
 
@@ -56,6 +60,9 @@ class ExtractionConfig:
     min_object_markers: int = 2
     #: Largest accepted RMS reprojection error of the object's marker corners (px).
     max_reprojection_error_px: float = 2.0
+    #: While more than ``min_object_markers`` remain, a marker whose own corners miss the fit
+    #: by more than this RMS (px) is dropped and the fit repeated.
+    marker_outlier_px: float = 1.0
     #: Smallest accepted image area of one marker (px^2); smaller quads are ignored as noise.
     min_marker_area_px2: float = 16.0
 
@@ -67,15 +74,23 @@ class MarkerDetector:
     """An ``cv2.aruco.ArucoDetector`` for the project's dictionary, built once and reused.
 
     ``refinement`` picks the sub-pixel corner refinement (see :data:`REFINEMENT_METHODS`).
-    The default ``"edges"`` runs ArUco's ``CORNER_REFINE_SUBPIX`` (``cornerSubPix``, half
-    window ``refinement_window`` px, further capped by OpenCV at 0.3 module) and then
-    :func:`refine_marker_edges`, which fits a straight line to each of the marker's four
-    outer edges and intersects them. Measured corner errors (RMS / max, px) on supersampled
-    synthetic warps at 1280 x 960: none 0.77 / 1.95, subpix(w5) 0.47 / 3.1, subpix(w3)
-    0.24 / 0.62, contour 0.78 / 1.54, apriltag 0.63 / 1.17 (a +0.5 px bias: AprilTag's
-    pixel-corner convention), edges 0.04 / 0.19. ``cornerSubPix`` finds the corner of an
-    "L" (not an "X") junction with a bias along the diagonal; the line fits average over
-    the whole edge and are not pulled by the marker's inner cells.
+    The default ``"edges"`` runs ArUco's ``CORNER_REFINE_CONTOUR`` (robust starting corners)
+    and then :func:`refine_marker_edges`, which fits a straight line to each of the marker's
+    four outer edges and intersects them. ``refinement_window`` is ``cornerSubPix``'s half
+    window (px) for ``"subpix"`` (OpenCV caps it further at 0.3 module).
+
+    Measured corner errors, RMS / max (px), 1280 x 960:
+
+    - supersampled synthetic warps (``tests/perception/test_extract.py``): none 0.77 / 1.95,
+      subpix (w 5) 0.47 / 3.1, subpix (w 3) 0.24 / 0.62, contour 0.78 / 1.54, apriltag
+      0.63 / 1.17 (+0.5 px biased: AprilTag's pixel-corner convention), edges 0.04 / 0.19;
+    - Drake VTK renders, fx != fy camera | 20-degree oblique camera: none 0.84 / 1.99 |
+      1.13 / 3.45, subpix (w 3) 0.49 / 0.87 | 1.09 / 4.53, contour 0.74 / 1.28 | 0.98 / 2.02,
+      edges 0.18 / 0.48 | 0.31 / 0.98 (mostly the pusher textures' rounding, see
+      ``render_texture``; object markers alone: 0.02 px RMS on the first camera).
+
+    ``cornerSubPix`` locates an "L" (not an "X") junction with a bias along its diagonal and
+    is pulled by neighbouring edges at oblique views; the line fits average over whole edges.
     """
 
     def __init__(
@@ -209,7 +224,9 @@ def refine_marker_edges(
         points = base + shift[..., None] * normal[:, :, None, :]  # (M, 4, m, 2)
         line = _fit_lines(points, usable)
         residual = np.abs(np.sum(points * line[..., None, :2], axis=-1) + line[..., None, 2])
-        robust = 1.4826 * np.nanmedian(np.where(usable, residual, np.nan), axis=-1)
+        with warnings.catch_warnings():  # an edge without usable profiles: NaN, handled below
+            warnings.simplefilter("ignore", RuntimeWarning)
+            robust = 1.4826 * np.nanmedian(np.where(usable, residual, np.nan), axis=-1)
         usable &= residual <= np.maximum(3.0 * np.nan_to_num(robust), 0.05)[..., None]
         ok &= np.all(usable.sum(axis=-1) >= 4, axis=1)
         line = _fit_lines(points, usable)
@@ -361,14 +378,18 @@ def _refine(H: np.ndarray, b: np.ndarray, q: np.ndarray, iterations: int) -> np.
     cost = r @ r
     damping = 1e-3
     for _ in range(iterations):
+        if cost <= 1e-24 * len(r):  # exact correspondences: nothing left to refine
+            break
         g = J.T @ r
         N = J.T @ J
         step = np.linalg.solve(N + damping * np.diag(np.diag(N) + 1e-12), -g)
+        if np.linalg.norm(step) <= 1e-12 * (1.0 + np.linalg.norm(h)):
+            break
         r_new, J_new = residual_and_jacobian(h + step)
         cost_new = r_new @ r_new
         if cost_new < cost:
             h, r, J = h + step, r_new, J_new
-            converged = cost - cost_new <= 1e-14 * max(cost, 1e-30)
+            converged = cost - cost_new <= 1e-10 * cost
             cost = cost_new
             damping *= 0.1
             if converged:
@@ -383,7 +404,8 @@ def _keeps_orientation(H: np.ndarray, points: np.ndarray) -> bool:
     w = np.hstack([points, np.ones((len(points), 1))]) @ H[2]
     if not (np.all(w > 0) or np.all(w < 0)):
         return False
-    return all(np.linalg.det(homography_jacobian(H, p)) > 0 for p in points)
+    # The Jacobian determinant of the mapped point is det(H) / w^3.
+    return bool(np.all(np.linalg.det(H) / w**3 > 0))
 
 
 def _rms(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> float:
@@ -467,23 +489,26 @@ def features_from_corners(
         if H is None:
             break
         error = _rms(H, body, image)
-        if error <= config.max_reprojection_error_px:
-            if not _keeps_orientation(H, np.vstack([footprint, body])):
-                break
-            return ImageFeatures(
-                valid=True,
-                object_homography=H,
-                centre=apply_homography(H, np.zeros(2)),
-                contour=apply_homography(H, footprint),
-                pushers=pushers,
-                num_object_markers=len(used),
-                reprojection_error=error,
-            )
-        if len(used) <= config.min_object_markers:
-            break
-        # Drop the marker that fits worst and try again.
         per_marker = [_rms(H, body_by_id[i], corners_img[i]) for i in used]
-        used.pop(int(np.argmax(per_marker)))
+        worst = int(np.argmax(per_marker))
+        if len(used) > config.min_object_markers and (
+            per_marker[worst] > config.marker_outlier_px or error > config.max_reprojection_error_px
+        ):
+            used.pop(worst)  # a partly occluded or mis-refined marker: drop it and refit
+            continue
+        if error > config.max_reprojection_error_px:
+            break
+        if not _keeps_orientation(H, np.vstack([footprint, body])):
+            break
+        return ImageFeatures(
+            valid=True,
+            object_homography=H,
+            centre=apply_homography(H, np.zeros(2)),
+            contour=apply_homography(H, footprint),
+            pushers=pushers,
+            num_object_markers=len(used),
+            reprojection_error=error,
+        )
     return ImageFeatures(
         valid=False, pushers=pushers, num_object_markers=len(used), reprojection_error=error
     )

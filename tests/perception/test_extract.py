@@ -22,6 +22,7 @@ from pushviz_drake.perception.extract import (
     detect_markers,
     extract_features,
     features_from_corners,
+    refine_marker_edges,
 )
 from pushviz_drake.perception.markers import (
     OBJECT_MARKER_IDS,
@@ -37,6 +38,8 @@ CENTRE_TOLERANCE_PX = 1.0
 HEADING_TOLERANCE_DEG = 1.0
 #: The contour is extrapolated from the markers to the footprint corners: looser.
 CONTOUR_TOLERANCE_PX = 2.0
+#: Marker corners after edge refinement on these (antialiased) images.
+CORNER_TOLERANCE_PX = 0.25
 
 BOX_FOOTPRINT = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 BOX_HEIGHT = 0.07
@@ -326,3 +329,50 @@ def test_unknown_ids_and_bad_arrays_are_ignored():
     assert features.valid
     assert not any(p.valid for p in features.pushers)
     assert max(OBJECT_MARKER_IDS) < 42
+
+
+@pytest.mark.parametrize("camera_name", sorted(CAMERAS))
+def test_edge_refinement_recovers_perturbed_corners(camera_name):
+    """Corners pushed 2 px off in random directions come back to the true ones."""
+    camera = CAMERAS[camera_name]
+    image, H_object, _ = synthetic_image(camera, (0.0, 0.1, np.radians(35.0)))
+    truth = np.stack(
+        [apply_homography(H_object, c) for c in OBJECT_LAYOUT.corners_by_id().values()]
+    )
+    rng = np.random.default_rng(7)
+    angle = rng.uniform(0, 2 * np.pi, truth.shape[:2])
+    start = truth + 2.0 * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    refined = refine_marker_edges(grey, start, iterations=3)
+    assert np.max(np.linalg.norm(refined - truth, axis=-1)) < CORNER_TOLERANCE_PX
+    single = refine_marker_edges(grey, start[0], iterations=3)
+    assert single.shape == (4, 2)
+    np.testing.assert_allclose(single, refined[0], atol=1e-9)
+
+
+def test_edge_refinement_keeps_corners_without_edges():
+    """On a featureless image the refinement has nothing to fit and returns its input."""
+    quad = np.array([[100.0, 100.0], [160.0, 100.0], [160.0, 160.0], [100.0, 160.0]])
+    flat = np.full((240, 320), 200.0, np.float32)
+    np.testing.assert_array_equal(refine_marker_edges(flat, quad), quad)
+
+
+def test_pusher_disc_over_a_marker_corner(detector):
+    """A pusher-sized dark disc covering one object marker's corner: still accurate."""
+    camera = CAMERAS["overhead_anisotropic"]
+    pose = (0.0, 0.05, np.radians(20.0))
+    image, H_object, _ = synthetic_image(camera, pose)
+    corner = apply_homography(H_object, OBJECT_LAYOUT.corners_by_id()[1][1])
+    radius = np.linalg.norm(
+        apply_homography(H_object, np.array([0.065, 0.0])) - apply_homography(H_object, np.zeros(2))
+    )
+    cv2.circle(image, tuple(int(round(c)) for c in corner), int(round(radius)), (40, 40, 40), -1)
+    features = _features(image, detector)
+    assert features.valid
+    assert features.num_object_markers >= 3
+    assert np.linalg.norm(features.centre - true_centre(H_object)) < CENTRE_TOLERANCE_PX
+
+
+def test_refinement_choice_is_validated():
+    with pytest.raises(ValueError):
+        MarkerDetector(refinement="magic")

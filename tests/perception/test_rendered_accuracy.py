@@ -30,6 +30,11 @@ object_model = pytest.importorskip("pushviz_drake.scene.object_model")
 #: The issue's acceptance tolerances.
 CENTRE_TOLERANCE_PX = 1.0
 HEADING_TOLERANCE_DEG = 1.0
+#: Pusher top centres: held to the same 1 px.
+PUSHER_POSITION_TOLERANCE_PX = 1.0
+#: Largest mean (over all frames) offset of the extracted object centre from the projection:
+#: a systematic shift means renderer and camera model disagree on the pixel convention.
+SYSTEMATIC_OFFSET_TOLERANCE_PX = 0.15
 
 CAMERAS = {
     "anisotropic_off_centre": CameraConfig(
@@ -133,5 +138,25 @@ def test_pusher_positions_and_headings(frames, key):
     for pusher, pose in zip(features.pushers, poses, strict=True):
         assert pusher.valid
         position = pixel_to_image(camera.project([pose.x, pose.y, height]))
-        assert np.linalg.norm(pusher.position - position) < CENTRE_TOLERANCE_PX
+        assert np.linalg.norm(pusher.position - position) < PUSHER_POSITION_TOLERANCE_PX
         assert angle_deg(pusher.heading, true_heading(camera, pose, height)) < HEADING_TOLERANCE_DEG
+
+
+def test_no_systematic_pixel_offset(frames):
+    """Renderer and ``PinholeCamera`` agree on where pixel centres are (no half-pixel shift).
+
+    Drake's ``CameraInfo`` (and ``core.camera_model``) put pixel (i, j)'s centre at (u, v) =
+    (i, j); if the renderer draws the scene as if pixel *corners* were integers, every feature
+    lands (-0.5, -0.5) px off. The fix belongs where the renderer's intrinsics are built.
+    """
+    offsets = []
+    for scenario, object_pose, features in frames.values():
+        camera = pinhole(scenario.camera)
+        centre = camera.project([object_pose.x, object_pose.y, scenario.object.height])
+        offsets.append(features.centre * np.array([1.0, -1.0]) - centre)  # pixels (du, dv)
+    mean = np.mean(offsets, axis=0)
+    assert np.linalg.norm(mean) < SYSTEMATIC_OFFSET_TOLERANCE_PX, (
+        f"rendered features are shifted by (du, dv) = {mean.round(3)} px from the pinhole "
+        "model; with RenderEngineVtk this is its half-pixel convention: render with "
+        "CameraInfo center (cx + 0.5, cy + 0.5) to match the model's (cx, cy)"
+    )

@@ -1,0 +1,136 @@
+"""The exported Meshcat replay page renders the scene in a real (headless) browser.
+
+Runs a short scenario with recording on, adds the traces, writes the self-contained replay HTML
+and screenshots it with headless Chromium; then checks the pixels: the page is not blank, the
+table (its matte colour, by chromaticity, so lighting does not matter) covers a good part of the
+view, both pushers (red and blue bodies) are visible and light (white top face) pixels lie on
+the table.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+
+import numpy as np
+import pytest
+from browser import ChromiumNotFound, chromium_screenshot, find_chromium
+
+from pushviz_drake.scene.pusher import PUSHER_RGBA
+from pushviz_drake.scene.table import TABLE_RGBA
+
+#: Screenshot size (px) and Chromium's virtual-time budget (ms) for the page to load and draw.
+WIDTH, HEIGHT = 1024, 768
+BUDGET_MS = 5000
+#: Meshcat camera for the export: in front of the table, looking down at its centre (m).
+CAMERA_IN_WORLD = [0.0, -1.3, 1.1]
+#: Colour-direction tolerance (rad) for "this pixel has the table's colour". The table is matte
+#: and unsaturated, so its lit colour keeps its direction in RGB (measured: 23 % of the view
+#: within 0.03 rad, 24 % within 0.06 rad).
+CHROMA_TOLERANCE = 0.06
+#: A pusher pixel: its body colour's dominant channel exceeds both others by this much (0-255).
+#: (Three.js' colour management saturates the red/blue bodies, so no chromaticity match there.)
+DOMINANCE = 50
+#: "Light" pixel (the object's and pushers' white top faces): every channel above this.
+LIGHT_LEVEL = 170
+#: Pass thresholds, all well below what was measured (see the report in each assertion).
+MIN_DISTINCT_COLOURS = 500
+MAX_MODAL_FRACTION = 0.5
+MIN_TABLE_FRACTION = 0.10
+MIN_PUSHER_PIXELS = 200
+MIN_LIGHT_ON_TABLE_FRACTION = 0.01
+
+
+def _chroma_match(image: np.ndarray, rgb, tolerance: float) -> np.ndarray:
+    """Pixels whose colour direction is within ``tolerance`` rad of ``rgb`` (any brightness)."""
+    pixels = image.astype(float) + 1e-9
+    reference = np.asarray(rgb, dtype=float)
+    cosine = (pixels @ reference) / (np.linalg.norm(pixels, axis=-1) * np.linalg.norm(reference))
+    return np.arccos(np.clip(cosine, -1.0, 1.0)) < tolerance
+
+
+def _dominant(image: np.ndarray, rgb, margin: float) -> np.ndarray:
+    """Pixels whose channel that dominates ``rgb`` exceeds both other channels by ``margin``."""
+    pixels = image.astype(float)
+    k = int(np.argmax(rgb))
+    others = [pixels[..., j] for j in range(3) if j != k]
+    return (pixels[..., k] > others[0] + margin) & (pixels[..., k] > others[1] + margin)
+
+
+def _read_png(path) -> np.ndarray:
+    import cv2  # noqa: PLC0415
+
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert bgr is not None, f"cannot read the screenshot {path}"
+    return bgr[:, :, ::-1].copy()
+
+
+@pytest.mark.browser
+@pytest.mark.timeout(300)
+def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
+    if find_chromium() is None:
+        if os.environ.get("CI"):
+            pytest.fail("headless Chromium is required in CI (Debian: apt-get install chromium)")
+        pytest.skip("headless Chromium not installed (Debian: apt-get install chromium)")
+
+    from pydrake.geometry import Meshcat  # noqa: PLC0415
+
+    from pushviz_drake.diagram import run_scenario  # noqa: PLC0415
+    from pushviz_drake.scenario import load_scenario_text  # noqa: PLC0415
+    from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
+
+    meshcat = Meshcat()
+    scenario = load_scenario_text("name: replay\nmode: projected\nduration: 2.0")
+    result = run_scenario(scenario, meshcat=meshcat, record=True)
+    add_traces(meshcat, result)
+    meshcat.SetCameraPose(camera_in_world=CAMERA_IN_WORLD, target_in_world=[0.0, 0.0, 0.0])
+    html_path = write_replay_html(meshcat, tmp_path / "replay.html")
+
+    html = html_path.read_text(encoding="utf-8")
+    html_bytes = html_path.stat().st_size
+    # Self-contained: every script and stylesheet is inline, nothing is fetched over the network.
+    external = re.findall(
+        r"<(?:script|link)\b[^>]*\b(?:src|href)\s*=\s*[\"']?(?:https?:)?//",
+        html,
+        flags=re.IGNORECASE,
+    )
+    assert not external, f"replay page loads external resources: {external}"
+    assert "<script" in html and html_bytes > 100_000, f"replay page too small ({html_bytes} B)"
+
+    start = time.perf_counter()
+    try:
+        png_path = chromium_screenshot(
+            html_path, tmp_path / "replay.png", width=WIDTH, height=HEIGHT, budget_ms=BUDGET_MS
+        )
+    except ChromiumNotFound as error:  # vanished between the check and the call
+        pytest.fail(str(error))
+    shot_s = time.perf_counter() - start
+    image = _read_png(png_path)
+    n_pixels = image.shape[0] * image.shape[1]
+
+    colours, counts = np.unique(image.reshape(-1, 3), axis=0, return_counts=True)
+    modal_fraction = counts.max() / n_pixels
+    table = _chroma_match(image, TABLE_RGBA[:3], CHROMA_TOLERANCE)
+    table_fraction = table.mean()
+    pusher_pixels = [int(_dominant(image, rgba[:3], DOMINANCE).sum()) for rgba in PUSHER_RGBA]
+    # Light pixels inside the table's bounding box (the sky-like background above the table is
+    # light grey too, so count only where the table is).
+    rows, cols = np.nonzero(table) if table.any() else (np.zeros(1, int), np.zeros(1, int))
+    on_table = image[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
+    light_on_table_fraction = (on_table.min(axis=-1) > LIGHT_LEVEL).sum() / n_pixels
+    report = (
+        f"html {html_bytes / 1e6:.2f} MB, screenshot {shot_s:.1f} s, "
+        f"{len(colours)} colours, modal {modal_fraction:.2f}, table {table_fraction:.2f}, "
+        f"pushers {pusher_pixels} px, light on table {light_on_table_fraction:.3f}"
+    )
+    print(report)
+
+    assert image.shape[:2] == (HEIGHT, WIDTH), report
+    # Not blank / uniform: many colours, no single colour dominating.
+    assert len(colours) >= MIN_DISTINCT_COLOURS, report
+    assert modal_fraction <= MAX_MODAL_FRACTION, report
+    # The scene is there: the matte table, both pushers, the object's light top face.
+    assert table_fraction >= MIN_TABLE_FRACTION, report
+    assert min(pusher_pixels) >= MIN_PUSHER_PIXELS, report
+    assert light_on_table_fraction >= MIN_LIGHT_ON_TABLE_FRACTION, report
