@@ -345,10 +345,11 @@ def _cmd_run(args) -> int:
     except (TargetImageError, ValueError) as e:
         return _error(str(e))
     m = result.metrics
+    converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
     print(
         f"{scenario.name}: {'SUCCESS' if m['success'] else 'FAILURE'}  position error "
-        f"{100 * m['final_position_error_m']:.2f} cm, yaw error {m['final_yaw_error_deg']:.2f} deg, "
-        f"converged at {m['converged_time_s'] if m['converged_time_s'] is not None else '-'} s, "
+        f"{100 * m['final_position_error_m']:.2f} cm, yaw error "
+        f"{m['final_yaw_error_deg']:.2f} deg, converged at {converged} s, "
         f"{m['sim_time_s']:.1f} s simulated in {m['wall_time_s']:.1f} s"
     )
     if meshcat is not None:
