@@ -158,7 +158,8 @@ def refine_marker_edges(
     refined corners in the same shape.
 
     For each edge, intensity profiles are sampled (bilinear) along the outward normal at up
-    to one point per pixel of edge length, skipping ``EDGE_END_FRACTION`` at both ends. A
+    to one point per pixel of edge length (at most ``EDGE_MAX_PROFILES``), skipping
+    ``EDGE_END_FRACTION`` at both ends. A
     profile spans +-``EDGE_PROFILE_MODULES`` marker modules (a module is a sixth of the
     marker's extent across that edge), so it stays in the black border inside and in the
     white quiet zone outside even when the quiet zone is less than a module wide, as between

@@ -25,7 +25,6 @@ from pushviz_drake.perception.extract import (
     refine_marker_edges,
 )
 from pushviz_drake.perception.markers import (
-    OBJECT_MARKER_IDS,
     PUSHER_MARKER_IDS,
     object_marker_layout,
     pusher_marker_layout,
@@ -328,7 +327,7 @@ def test_unknown_ids_and_bad_arrays_are_ignored():
     )
     assert features.valid
     assert not any(p.valid for p in features.pushers)
-    assert max(OBJECT_MARKER_IDS) < 42
+    assert features.num_object_markers == len(OBJECT_LAYOUT.markers)
 
 
 @pytest.mark.parametrize("camera_name", sorted(CAMERAS))
