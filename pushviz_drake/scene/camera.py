@@ -41,6 +41,8 @@ DEPTH_MAX = 20.0
 HEAD_LIGHT_INTENSITY = 1.15
 #: Background colour (RGB in [0, 1]) for whatever is outside the table.
 CLEAR_COLOR = (0.55, 0.6, 0.65)
+#: Principal-point shift (px) between the pinhole model and what RenderEngineVtk draws.
+RENDER_PIXEL_OFFSET = 0.5
 
 
 def intrinsics(camera_config: CameraConfig) -> tuple[float, float, float, float]:
@@ -100,7 +102,12 @@ def color_camera(camera_config: CameraConfig):
         renderer_name=RENDERER_NAME,
         intrinsics=CameraInfo(
             width=camera_config.width, height=camera_config.height,
-            focal_x=fx, focal_y=fy, center_x=cx, center_y=cy,
+            # RenderEngineVtk draws the scene half a pixel up-left of the pinhole model
+            # u = fx X / Z + cx (measured: an edge predicted at u = 319.25 lands at 318.75),
+            # so the renderer gets the principal point shifted by +0.5 px to make rendered
+            # images, projected mode and core.camera_model agree.
+            focal_x=fx, focal_y=fy, center_x=cx + RENDER_PIXEL_OFFSET,
+            center_y=cy + RENDER_PIXEL_OFFSET,
         ),
         clipping=ClippingRange(near=CLIPPING_NEAR, far=CLIPPING_FAR),
         X_BS=RigidTransform(),

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from pushviz_drake.scenario import CameraConfig
-from pushviz_drake.scene.camera import camera_pose, color_camera, intrinsics
+from pushviz_drake.scene.camera import (
+    RENDER_PIXEL_OFFSET,
+    camera_pose,
+    color_camera,
+    intrinsics,
+)
 
 
 def test_defaults_match_drake_camera_info_from_fov():
@@ -33,7 +38,7 @@ def test_render_camera_carries_intrinsics():
     info = color.core().intrinsics()
     assert (info.width(), info.height()) == (1024, 768)
     assert (info.focal_x(), info.focal_y(), info.center_x(), info.center_y()) == (
-        900.0, 1100.0, 600.0, 500.0)
+        900.0, 1100.0, 600.0 + RENDER_PIXEL_OFFSET, 500.0 + RENDER_PIXEL_OFFSET)
     assert color.core().clipping().near() <= 0.1 and color.core().clipping().far() >= 20.0
     assert depth.depth_range().min_depth() >= color.core().clipping().near()
 
