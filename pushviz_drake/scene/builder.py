@@ -180,7 +180,8 @@ def _wrap(angle: float) -> float:
     return math.pi if a == -math.pi else a
 
 
-def _planar(X) -> tuple[float, float, float]:
+def planar_pose(X) -> tuple[float, float, float]:
+    """(x, y, yaw) of a pydrake RigidTransform (yaw about +z, wrapped to (-pi, pi])."""
     R = X.rotation().matrix()
     return float(X.translation()[0]), float(X.translation()[1]), _wrap(
         math.atan2(R[1, 0], R[0, 0])
@@ -190,7 +191,7 @@ def _planar(X) -> tuple[float, float, float]:
 def object_pose_2d(plant, plant_context) -> tuple[float, float, float]:
     """Ground truth (x, y, yaw) of the object (m, m, rad in (-pi, pi]). Evaluation only."""
     X_WO = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName("object"))
-    return _planar(X_WO)
+    return planar_pose(X_WO)
 
 
 def pusher_poses_2d(plant, plant_context) -> tuple[tuple[float, float, float], ...]:
@@ -198,7 +199,7 @@ def pusher_poses_2d(plant, plant_context) -> tuple[tuple[float, float, float], .
     poses = []
     for side in ("left", "right"):
         body = plant.GetBodyByName(f"pusher_{side}")
-        poses.append(_planar(plant.EvalBodyPoseInWorld(plant_context, body)))
+        poses.append(planar_pose(plant.EvalBodyPoseInWorld(plant_context, body)))
     return tuple(poses)
 
 

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+from pushviz_drake.scene.builder import planar_pose
 
 #: Layout of the probe's output.
 GROUND_TRUTH = (
@@ -52,10 +52,4 @@ class GroundTruthProbe(LeafSystem):
 
     def _calc(self, context, output):
         poses = self._poses.Eval(context)
-        row = []
-        for i in self._indices:
-            X = poses[i]
-            R = X.rotation().matrix()
-            p = X.translation()
-            row += [p[0], p[1], math.atan2(R[1, 0], R[0, 0])]
-        output.SetFromVector(row)
+        output.SetFromVector([value for i in self._indices for value in planar_pose(poses[i])])
