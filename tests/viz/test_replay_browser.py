@@ -20,7 +20,7 @@ from browser import ChromiumNotFound, chromium_screenshot, find_chromium
 from pushviz_drake.scene.pusher import PUSHER_RGBA
 from pushviz_drake.scene.table import TABLE_RGBA
 
-#: Screenshot size (px) and Chromium's virtual-time budget (ms) for the page to load and draw.
+#: Screenshot size (px) and Chromium's --timeout (ms) for the page to load and draw.
 WIDTH, HEIGHT = 1024, 768
 BUDGET_MS = 5000
 #: Meshcat camera for the export: in front of the table, looking down at its centre (m).
