@@ -27,7 +27,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.extract import MarkerDetector, extract_features
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.scenario import Scenario
 from pushviz_drake.scene.builder import PushScene, add_push_scene, render_image, set_initial_state
@@ -106,24 +106,18 @@ def target_features(
         image = target_image(scenario)
         features = extract_features(image, detector=MarkerDetector(), **layouts)
     else:
-        from pushviz_drake.perception.projected import project_corners  # noqa: PLC0415
+        from pushviz_drake.perception.projected import projected_features  # noqa: PLC0415
 
         pose = scenario.object.target_pose
-        X = np.eye(4)
-        c, s = math.cos(math.radians(pose.yaw_deg)), math.sin(math.radians(pose.yaw_deg))
-        X[:2, :2] = [[c, -s], [s, c]]
-        X[:2, 3] = [pose.x, pose.y]
-        corners = project_corners(
+        image = None
+        # The target scene has no pushers (as the rendered target image).
+        features = projected_features(
             pinhole_camera(scenario),
-            object_pose_W=X,
+            object_pose_W=(pose.x, pose.y, math.radians(pose.yaw_deg)),
             object_height=scenario.object.height,
             object_layout=scene.object_layout,
-            pusher_poses=[],
-            pusher_height=0.0,
-            pusher_layouts=(),
+            footprint=scene.footprint,
         )
-        image = None
-        features = features_from_corners(corners, **layouts)
     if not features.valid:
         where = scenario.object.target_image or "the rendered target image"
         raise TargetImageError(f"{where}: no object detected (are its markers in view?)")

@@ -220,7 +220,7 @@ class VisualServoController(LeafSystem):
         return s.rho_bar < self._rho_tolerance and abs(s.phi_bar) < self._phi_tolerance
 
     def _update(self, context, discrete_state):
-        out = self._measure(context)
+        out = self._servo.Eval(context)
         if out.active and not out.converged and self._within_tolerance(out.geometry):
             discrete_state.get_mutable_vector(self._converged).SetAtIndex(0, 1.0)
 

@@ -11,9 +11,10 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from pushviz_drake.core.camera_model import PinholeCamera
-from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.extract import MarkerDetector, extract_features
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.perception.markers import MarkerLayout
+from pushviz_drake.perception.projected import projected_features
 
 
 class CameraFeatureExtractor(LeafSystem):
@@ -104,9 +105,6 @@ class ProjectedFeatureSource(LeafSystem):
         pusher_layouts: tuple[MarkerLayout, ...],
     ):
         super().__init__()
-        from pushviz_drake.perception.projected import project_corners  # noqa: PLC0415
-
-        self._project = project_corners
         self._camera = camera
         self._object_index = int(object_body_index)
         self._pusher_indices = tuple(int(i) for i in pusher_body_indices)
@@ -127,19 +125,14 @@ class ProjectedFeatureSource(LeafSystem):
 
     def _update(self, context, state):
         poses = self._poses.Eval(context)
-        corners = self._project(
+        features = projected_features(
             self._camera,
             object_pose_W=poses[self._object_index].GetAsMatrix4(),
             object_height=self._object_height,
             object_layout=self._object_layout,
+            footprint=self._footprint,
             pusher_poses=[poses[i].GetAsMatrix4() for i in self._pusher_indices],
             pusher_height=self._pusher_height,
-            pusher_layouts=self._pusher_layouts,
-        )
-        features = features_from_corners(
-            corners,
-            object_layout=self._object_layout,
-            footprint=self._footprint,
             pusher_layouts=self._pusher_layouts,
         )
         state.get_mutable_abstract_state(int(self._state)).set_value(features)

@@ -262,7 +262,8 @@ class KheperaPusherAdapter(LeafSystem):
         if servo.converged:
             phase = Phase.DONE
         elif phase in (Phase.TRAVEL, Phase.ALIGN, Phase.CONTACT):
-            if all(self._compute(context, phase, role).arrived):
+            # The commands output of this frame already holds the arrival flags.
+            if all(self._commands.Eval(context).arrived):
                 phase = Phase(int(phase) + 1)
         discrete_state.get_mutable_vector(self._mode).SetFromVector([float(phase), float(role)])
 
