@@ -200,6 +200,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             mu=pushing_mu(scenario),
             delta_gamma=math.radians(k.delta_gamma_deg),
             margin=math.radians(k.direction_margin_deg),
+            directions=k.directions,
         )
     )
     controller = builder.AddSystem(
@@ -225,6 +226,10 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             approach_speed=k.approach_speed,
             standoff=k.approach_standoff,
             footprint=scene.footprint,
+            stall_window=k.stall_window,
+            stall_decrease=k.stall_decrease,
+            max_reselections=k.max_reselections,
+            aim_ahead=k.aim_ahead,
         )
     )
     features = source.GetOutputPort("features")
@@ -234,6 +239,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     builder.Connect(features, adapter.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(controller.GetOutputPort("servo"), adapter.GetInputPort("servo"))
+    builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
     for i, port in enumerate(scene.wheel_speed_ports):
         builder.Connect(adapter.GetOutputPort(f"wheel_speeds_{i}"), port)
 
@@ -297,6 +303,8 @@ class RunResult:
     converged_time: float | None = None
     selection_message: str = ""
     selection: object | None = None
+    #: Number of selections made (1 + the re-selections after stalls).
+    selections: int = 0
     target_image: np.ndarray | None = None
     #: (N, 2) object footprint in its own frame (m).
     footprint: np.ndarray | None = None
@@ -380,6 +388,8 @@ def run_scenario(
                 done_at.append(t)
             if t - done_at[0] >= SETTLE_TIME:
                 return EventStatus.ReachedTermination(diagram, "converged")
+        if phase == Phase.STOPPED:
+            return EventStatus.ReachedTermination(diagram, "stopped")
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -408,6 +418,7 @@ def run_scenario(
         converged_time=done_at[0] if done_at else None,
         selection_message=selection_status.message,
         selection=selection_status.selection,
+        selections=selection_status.count,
         target_image=built.target_image,
         footprint=built.scene.footprint,
     )

@@ -16,6 +16,8 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
 
+from pushviz_drake.core.selection import DIRECTION_MODES
+
 
 class ScenarioError(ValueError):
     """A scenario is invalid. The message names the field and the problem, on one line."""
@@ -119,6 +121,10 @@ class ControllerConfig:
     speed_scale: float = 0.001
     #: Pusher speed cap (m/s); (v, omega) are scaled together to respect it (paper: 0.1).
     max_speed: float = 0.1
+    #: How the motion direction is chosen: "face_normal" (the best inward face normal, Sec.
+    #: 6.1's equal-depth pushing points, for robots that only push forwards) or "optimal" (the
+    #: exact optimum of (53), any pushable direction).
+    directions: str = "face_normal"
     #: Margin (degrees) kept inside the forward-motion limits (42) when choosing the direction.
     direction_margin_deg: float = 5.0
     #: Angle (degrees) taken off the friction cone half-angle atan(mu) of (59) when choosing
@@ -133,6 +139,16 @@ class ControllerConfig:
     #: lines up before pushing, and the approach speed cap (m/s).
     approach_standoff: float = 0.12
     approach_speed: float = 0.1
+    #: While pushing, each robot steers (64) at the point this far (m, object frame) beyond its
+    #: pushing point along the motion direction (0: at the point itself, as printed).
+    aim_ahead: float = 0.3
+    #: Stall recovery: pushing counts as stalled when the Lyapunov value (54) falls by less
+    #: than the fraction stall_decrease over stall_window seconds; the pushers then back off,
+    #: the direction and points are chosen again from the current image, and the approach
+    #: restarts, at most max_reselections times (0: stop at the first stall).
+    stall_window: float = 4.0
+    stall_decrease: float = 0.05
+    max_reselections: int = 3
 
 
 @dataclass
@@ -236,13 +252,18 @@ def validate_scenario(s: Scenario) -> None:
     k = s.controller
     for name in ("k_rho", "k_alpha", "k_phi", "k_omega", "speed_scale", "max_speed",
                  "approach_speed", "approach_standoff", "rho_tolerance_px",
-                 "phi_tolerance_deg"):
+                 "phi_tolerance_deg", "stall_window"):
         _require(getattr(k, name) > 0, f"controller.{name}", "must be positive")
     _require(0 <= k.direction_margin_deg < 45, "controller.direction_margin_deg",
              "must be in [0, 45)")
     _require(0 <= k.friction_margin_deg < 30, "controller.friction_margin_deg",
              "must be in [0, 30)")
     _require(0 < k.delta_gamma_deg < 45, "controller.delta_gamma_deg", "must be in (0, 45)")
+    _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
+    _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
+    _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
+    _require(k.directions in DIRECTION_MODES, "controller.directions",
+             f"must be one of {', '.join(DIRECTION_MODES)}")
     _require(s.duration > 0, "duration", "must be positive")
     _require(0 < s.time_step <= 0.01, "time_step", "must be in (0, 0.01]")
     _require(s.success.position_tolerance > 0, "success.position_tolerance", "must be positive")

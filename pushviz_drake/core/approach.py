@@ -7,7 +7,9 @@ camera model. Planning is redone every frame, so the object moving a little does
 
 Phases of one pusher: ``TRAVEL`` to a standoff point behind its pushing point (around the
 object, never through it), ``ALIGN`` (turn on the spot to the motion direction), ``CONTACT``
-(creep forward until touching), then ``PUSH`` (the visual servo takes over).
+(creep forward until touching), then ``PUSH`` (the visual servo takes over). After a stall the
+pushers ``RETREAT`` (back away from the object) and start again from ``TRAVEL`` with the newly
+selected pushing points.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class Phase(IntEnum):
     PUSH = 3
     DONE = 4
     STOPPED = 5
+    RETREAT = 6
 
 
 @dataclass(frozen=True)
@@ -208,17 +211,26 @@ def turn_to(heading: np.ndarray, direction: np.ndarray, *, k_heading: float = 3.
     return float(k_heading * signed_angle(heading, direction))
 
 
+def path_length(start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray) -> float:
+    """Length of :func:`plan_path_around` from ``start`` to ``goal`` around ``obstacle``."""
+    points = [np.asarray(start, dtype=float), *plan_path_around(start, goal, obstacle)]
+    return float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
+
+
 def assign_pushers(
-    positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray]
+    positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray], obstacle: np.ndarray
 ) -> tuple[int, int]:
     """Which pusher goes to which target: (index for target 0, index for target 1).
 
-    The pairing with the shorter total straight-line distance; positions and targets in one
-    frame.
+    The pairing whose longer path around ``obstacle`` is shorter (ties: the shorter total).
+    Minimising the longer path, rather than the total, keeps a pusher from being sent past
+    the other along the same side of the object: the one in front takes the far target.
+    Positions, targets and obstacle in one frame.
     """
     p = np.asarray(positions, dtype=float)
-    keep = np.linalg.norm(p[0] - targets[0]) + np.linalg.norm(p[1] - targets[1])
-    swap = np.linalg.norm(p[1] - targets[0]) + np.linalg.norm(p[0] - targets[1])
+    d = [[path_length(p[i], targets[j], obstacle) for j in (0, 1)] for i in (0, 1)]
+    keep = (max(d[0][0], d[1][1]), d[0][0] + d[1][1])
+    swap = (max(d[1][0], d[0][1]), d[1][0] + d[0][1])
     return (0, 1) if keep <= swap else (1, 0)
 
 
@@ -265,6 +277,20 @@ def approach_command(
         )
         return v, omega, False
     return 0.0, 0.0, False
+
+
+def retreat_command(
+    position: np.ndarray, obstacle: np.ndarray, *, max_speed: float, margin: float = 0.02
+) -> tuple[float, float, bool]:
+    """(v, omega, done) of a pusher backing straight away from the object (object frame).
+
+    Reverses at ``max_speed`` without turning until its centre is ``margin`` outside
+    ``obstacle`` (the footprint grown by the pusher radius plus a clearance), from where TRAVEL
+    can plan around the object.
+    """
+    if not point_in_polygon(position, inflate_polygon(obstacle, margin)):
+        return 0.0, 0.0, True
+    return -float(max_speed), 0.0, False
 
 
 def must_yield(

@@ -24,6 +24,8 @@ from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints, pus
 _ORIGIN = np.zeros(2)
 #: Resolution of the search over pushable directions when the optimum of (53) is not pushable.
 DIRECTION_GRID = 1440
+#: The two ways of choosing the motion direction, see :func:`select_task`.
+DIRECTION_MODES = ("optimal", "face_normal")
 
 
 @dataclass(frozen=True)
@@ -42,8 +44,8 @@ class Selection:
     #: alpha_bar of the exact solution of (53) (T = I), and whether (42) could be met.
     alpha_optimal: float
     feasible: bool
-    #: True when the optimum of (53) had no pushing region and a pushable direction was
-    #: searched for instead.
+    #: True when the direction came from a search over candidates: the face normals, or the
+    #: direction grid when the optimum of (53) had no pushing region.
     searched: bool
 
 
@@ -73,6 +75,13 @@ def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
     return normal
 
 
+def face_normals(polygon: np.ndarray) -> np.ndarray:
+    """(n, 2) inward unit normals of the edges of a CCW convex polygon."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]])
+    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+
+
 def select_task(
     H: np.ndarray,
     H_target: np.ndarray,
@@ -82,19 +91,31 @@ def select_task(
     mu: float,
     delta_gamma: float,
     margin: float,
+    directions: str = "optimal",
 ) -> Selection:
     """Motion direction (Sec. 4) and pushing points (Sec. 5) from the first and target images.
 
-    First the exact solution of (53) with T = I (:func:`select_alpha`), iterated so that
-    phi_bar is evaluated for the chosen direction (phi_bar depends slightly on the direction
-    under perspective). A box only admits motion directions within atan(mu) of a face normal
-    (elsewhere (59) has no region); when the optimum is not pushable, the pushable direction
-    with the smallest Lyapunov value (54) among those meeting (42) is taken (a search over
-    ``DIRECTION_GRID`` directions), or, when none meets (42), the one violating it least.
+    ``directions="optimal"``: first the exact solution of (53) with T = I
+    (:func:`select_alpha`), iterated so that phi_bar is evaluated for the chosen direction
+    (phi_bar depends slightly on the direction under perspective). A box only admits motion
+    directions within atan(mu) of a face normal (elsewhere (59) has no region); when the
+    optimum is not pushable, the pushable direction with the smallest Lyapunov value (54) among
+    those meeting (42) is taken (a search over ``DIRECTION_GRID`` directions), or, when none
+    meets (42), the one violating it least.
+
+    ``directions="face_normal"``: the same choice, made among the inward normals of the
+    footprint's edges only. This is Sec. 6.1's condition for pushers that can only push
+    forwards: both pushing points at the same depth along y, which on one flat face means y is
+    that face's normal. The two pushes are then parallel to the normal and lie symmetrically
+    about G (for a face G projects onto), so a speed difference between the robots turns the
+    object with the full lever arm. Pushing along a tilted direction instead moves the line of
+    motion towards one point and leaves the object almost no turning authority to that side.
 
     Raises ValueError when the object already sits on its target (no direction to the goal),
     NoPushingRegionError when no direction at all is pushable.
     """
+    if directions not in DIRECTION_MODES:
+        raise ValueError(f"directions must be one of {DIRECTION_MODES}, got {directions!r}")
     footprint = np.asarray(footprint, dtype=float)
     k = dict(k_rho=gains.k_rho, k_alpha=gains.k_alpha, k_phi=gains.k_phi)
     G = apply_homography(H, _ORIGIN)
@@ -105,13 +126,20 @@ def select_task(
         choice = select_alpha(state.phi_bar, margin=margin, **k)
         y_O = unmap_direction(H, _ORIGIN, direction_from_alpha(G, G_star, choice.alpha_bar))
     state, _, _ = image_state_for(H, H_target, y_O)
-    try:
-        push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
-        searched = False
-    except NoPushingRegionError:
-        y_O, push = _best_pushable(H, H_target, footprint, k, mu, delta_gamma, margin)
+    searched = directions == "face_normal"
+    if not searched:
+        try:
+            push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
+        except NoPushingRegionError:
+            searched = True
+    if searched:
+        candidates = (
+            face_normals(footprint)
+            if directions == "face_normal"
+            else _unit_grid(DIRECTION_GRID)
+        )
+        y_O, push = _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margin)
         state, _, _ = image_state_for(H, H_target, y_O)
-        searched = True
     a = math.pi / 2 - margin
     return Selection(
         y_O=y_O,
@@ -125,11 +153,16 @@ def select_task(
     )
 
 
-def _best_pushable(H, H_target, footprint, k, mu, delta_gamma, margin):
+def _unit_grid(n: int) -> np.ndarray:
+    theta = np.linspace(-math.pi, math.pi, n, endpoint=False)
+    return np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margin):
+    """The pushable candidate direction with the smallest (violation of (42), V of (54))."""
     a = math.pi / 2 - margin
     best = None
-    for theta in np.linspace(-math.pi, math.pi, DIRECTION_GRID, endpoint=False):
-        y_O = np.array([math.cos(theta), math.sin(theta)])
+    for y_O in candidates:
         try:
             push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
         except NoPushingRegionError:

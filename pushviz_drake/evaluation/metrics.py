@@ -53,5 +53,6 @@ def run_metrics(result) -> dict:
         "wall_time_s": result.wall_time,
         "frames": result.frames,
         "selection": result.selection_message,
+        "reselections": max(0, result.selections - 1),
         "random_seed": s.random_seed,
     }

@@ -25,22 +25,28 @@ class SelectionStatus:
 
     selection: Selection | None = None
     message: str = "waiting for a valid first image"
+    #: Number of selections made so far (1 after the first; each re-selection adds one).
+    count: int = 0
 
 
 class DirectionAndPointSelector(LeafSystem):
-    """Chooses the motion direction (Sec. 4) and the pushing points (Sec. 5) once.
+    """Chooses the motion direction (Sec. 4) and the pushing points (Sec. 5).
 
     .. pydrake_system::
 
         name: DirectionAndPointSelector
         input_ports:
         - features
+        - reselect
         output_ports:
         - selection
 
     - ``features``: ``ImageFeatures`` of the current image.
+    - ``reselect`` (1,), optional: the number of the selection that the pushers gave up on
+      (a stall); when it equals the current count, the task is chosen again from the current
+      image. Unconnected, the selection is made once.
     - ``selection``: ``SelectionStatus``; its ``selection`` is set at the first frame with
-      valid features and then kept.
+      valid features and then kept until a re-selection is asked for.
 
     The target features (from the target image, through the same extractor) and the
     object's footprint in its own frame are constructor parameters.
@@ -56,6 +62,7 @@ class DirectionAndPointSelector(LeafSystem):
         mu: float,
         delta_gamma: float,
         margin: float,
+        directions: str = "optimal",
     ):
         super().__init__()
         if not target_features.valid:
@@ -66,9 +73,11 @@ class DirectionAndPointSelector(LeafSystem):
         self._mu = float(mu)
         self._delta_gamma = float(delta_gamma)
         self._margin = float(margin)
+        self._directions = directions
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
+        self._reselect = self.DeclareVectorInputPort(name="reselect", size=1)
         self._state = self.DeclareAbstractState(AbstractValue.Make(SelectionStatus()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -78,7 +87,10 @@ class DirectionAndPointSelector(LeafSystem):
     def _update(self, context, state):
         status = context.get_abstract_state(int(self._state)).get_value()
         if status.selection is not None:
-            return
+            if not self._reselect.HasValue(context):
+                return
+            if int(self._reselect.Eval(context)[0]) != status.count:
+                return
         features = self._features.Eval(context)
         if not features.valid:
             return
@@ -91,10 +103,14 @@ class DirectionAndPointSelector(LeafSystem):
                 mu=self._mu,
                 delta_gamma=self._delta_gamma,
                 margin=self._margin,
+                directions=self._directions,
             )
-            status = SelectionStatus(selection=selection, message="selected")
+            message = "selected" if status.count == 0 else f"re-selected ({status.count})"
+            status = SelectionStatus(selection=selection, message=message, count=status.count + 1)
         except (ContourError, ValueError) as e:
-            status = SelectionStatus(selection=None, message=f"no selection: {e}")
+            status = SelectionStatus(
+                selection=None, message=f"no selection: {e}", count=status.count
+            )
         state.get_mutable_abstract_state(int(self._state)).set_value(status)
 
 
@@ -108,6 +124,8 @@ class ServoOutput:
     converged: bool = False
     geometry: ServoGeometry | None = None
     command: ObjectCommand | None = None
+    #: The Lyapunov value (54) of the image state (nan while inactive).
+    lyapunov: float = math.nan
 
 
 #: Telemetry layout of the controller (one row per camera frame).
@@ -213,7 +231,11 @@ class VisualServoController(LeafSystem):
         )
         if converged:
             command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)
-        return ServoOutput(active=True, converged=converged, geometry=geometry, command=command)
+        g = self._gains
+        value = lyapunov_value(geometry.state, k_rho=g.k_rho, k_alpha=g.k_alpha, k_phi=g.k_phi)
+        return ServoOutput(
+            active=True, converged=converged, geometry=geometry, command=command, lyapunov=value
+        )
 
     def _within_tolerance(self, geometry: ServoGeometry) -> bool:
         s = geometry.state
@@ -242,11 +264,6 @@ class VisualServoController(LeafSystem):
                 c.omega,
                 c.v_raw,
                 c.omega_raw,
-                lyapunov_value(
-                    s,
-                    k_rho=self._gains.k_rho,
-                    k_alpha=self._gains.k_alpha,
-                    k_phi=self._gains.k_phi,
-                ),
+                out.lyapunov,
             ]
         output.SetFromVector(row)

@@ -15,9 +15,11 @@ from pushviz_drake.core.approach import (
     assign_pushers,
     inflate_polygon,
     must_yield,
+    retreat_command,
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
+from pushviz_drake.core.stall import StallWindow, stall_step
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 
@@ -32,7 +34,19 @@ class PusherCommands:
 
 
 #: Telemetry layout of the adapter (one row per camera frame).
-KHEPERA_TELEMETRY = ("phase", "role_of_left_point", "v_0", "omega_0", "v_1", "omega_1")
+KHEPERA_TELEMETRY = (
+    "phase",
+    "role_of_left_point",
+    "selection_count",
+    "v_0",
+    "omega_0",
+    "v_1",
+    "omega_1",
+)
+# Discrete state layout: phase, pusher index taking P_L (-1: not assigned), number of the
+# selection being executed (0: none yet), start time and Lyapunov value of the stall window
+# (nan: no window open).
+_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V = range(5)
 
 
 def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
@@ -55,16 +69,24 @@ class KheperaPusherAdapter(LeafSystem):
         - pusher_commands
         - wheel_speeds_0
         - wheel_speeds_1
+        - reselect
         - telemetry
 
     - ``features``: ``ImageFeatures``; ``selection``: ``SelectionStatus``; ``servo``:
       ``ServoOutput`` of the VisualServoController.
     - ``pusher_commands``: ``PusherCommands`` (v in m/s, omega in rad/s) for pushers 0 and 1.
     - ``wheel_speeds_i`` (2,): [left, right] wheel speeds (rad/s) of pusher i.
+    - ``reselect`` (1,): while retreating from a stall, the number of the selection given up
+      on (for the selector's ``reselect`` input); -1 otherwise.
     - ``telemetry``: vector, see ``KHEPERA_TELEMETRY``.
 
     Phases (discrete state, advanced once per frame when both pushers have arrived):
-    TRAVEL -> ALIGN -> CONTACT -> PUSH -> DONE (servo converged). The approach is planned in the
+    TRAVEL -> ALIGN -> CONTACT -> PUSH -> DONE (servo converged). While pushing, a stall (the
+    Lyapunov value (54) not falling by ``stall_decrease`` over ``stall_window`` seconds, see
+    :mod:`pushviz_drake.core.stall`) sends the pushers to RETREAT and asks for a new selection;
+    once they are clear of the object and the new selection is there, the approach starts
+    again (TRAVEL). After ``max_reselections`` re-selections a further stall ends in STOPPED
+    (robots halted). The approach is planned in the
     object frame, reached through the measured object homography (pusher markers and the
     object's top face share one plane). Which pusher takes which pushing point is decided at
     the start by the shorter total distance.
@@ -73,7 +95,11 @@ class KheperaPusherAdapter(LeafSystem):
     v_i = (v + r_ix omega) (62)-(63) plus ``k_contact`` times its image gap to the contact
     position (an addition to the paper that closes gaps opened by slip), times
     ``speed_scale`` (m/s per px/s), clipped to [0, ``max_speed``]; omega_i = -k_omega alpha_i
-    (64).
+    (64), with alpha_i measured towards the image of the point ``aim_ahead`` metres beyond P_i
+    along y (in the object frame). Steering at P_i itself, as (64) is printed, turns a robot
+    that has drifted sideways by e to atan(e / radius) off the motion direction, so it slides
+    along the face and leaves its point for good; aiming ahead keeps the heading within
+    atan(e / (radius + aim_ahead)) and the contacts where they were chosen.
     """
 
     def __init__(
@@ -91,6 +117,10 @@ class KheperaPusherAdapter(LeafSystem):
         footprint: np.ndarray,
         clearance: float = 0.03,
         k_contact: float = 0.0,
+        stall_window: float = 4.0,
+        stall_decrease: float = 0.05,
+        max_reselections: int = 3,
+        aim_ahead: float = 0.3,
     ):
         super().__init__()
         self._radius = float(radius)
@@ -102,6 +132,10 @@ class KheperaPusherAdapter(LeafSystem):
         self._approach_speed = float(approach_speed)
         self._standoff = float(standoff)
         self._k_contact = float(k_contact)
+        self._stall_window = float(stall_window)
+        self._stall_decrease = float(stall_decrease)
+        self._max_reselections = int(max_reselections)
+        self._aim_ahead = float(aim_ahead)
         self._obstacle = inflate_polygon(np.asarray(footprint, float), self._radius + clearance)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
@@ -112,8 +146,9 @@ class KheperaPusherAdapter(LeafSystem):
         self._servo = self.DeclareAbstractInputPort(
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
-        # [phase, index of the pusher that takes P_L (-1: not assigned yet)]
-        self._mode = self.DeclareDiscreteState(np.array([float(Phase.TRAVEL), -1.0]))
+        self._mode = self.DeclareDiscreteState(
+            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan])
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )
@@ -138,6 +173,12 @@ class KheperaPusherAdapter(LeafSystem):
                 prerequisites_of_calc=ticket,
             )
         self.DeclareVectorOutputPort(
+            name="reselect",
+            model_value=BasicVector(1),
+            calc=self._calc_reselect,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+        self.DeclareVectorOutputPort(
             name="telemetry",
             model_value=BasicVector(len(KHEPERA_TELEMETRY)),
             calc=self._calc_telemetry,
@@ -150,6 +191,8 @@ class KheperaPusherAdapter(LeafSystem):
         selection = self._selection.Eval(context).selection
         if selection is None or not features.valid or phase in (Phase.DONE, Phase.STOPPED):
             return PusherCommands()
+        if phase == Phase.RETREAT:
+            return self._retreat(features)
         if role < 0:
             role = self._assign(features, selection)
         points = (selection.push.P_L, selection.push.P_R)
@@ -193,6 +236,17 @@ class KheperaPusherAdapter(LeafSystem):
                     v[robot] = 0.0
         return PusherCommands(tuple(v), tuple(omega), tuple(arrived))
 
+    def _retreat(self, features: ImageFeatures) -> PusherCommands:
+        H_inv = invert_homography(features.object_homography)
+        v, arrived = [0.0, 0.0], [True, True]
+        for robot, pusher in enumerate(features.pushers):
+            if pusher.valid:
+                position = apply_homography(H_inv, pusher.position)
+                v[robot], _, arrived[robot] = retreat_command(
+                    position, self._obstacle, max_speed=self._approach_speed
+                )
+        return PusherCommands(tuple(v), (0.0, 0.0), tuple(arrived))
+
     def _assign(self, features: ImageFeatures, selection) -> int:
         """Index of the pusher that takes P_L: the pairing with the shorter total distance."""
         H_inv = invert_homography(features.object_homography)
@@ -206,7 +260,7 @@ class KheperaPusherAdapter(LeafSystem):
                 (selection.push.P_R, selection.normal_R),
             )
         )
-        return assign_pushers(positions, standoffs)[0]
+        return assign_pushers(positions, standoffs, self._obstacle)[0]
 
     def _push(self, features: ImageFeatures, context, selection, role: int) -> PusherCommands:
         servo = self._servo.Eval(context)
@@ -214,6 +268,10 @@ class KheperaPusherAdapter(LeafSystem):
             return PusherCommands()
         g, c = servo.geometry, servo.command
         H = features.object_homography
+        aims = tuple(
+            apply_homography(H, point + self._aim_ahead * selection.y_O)
+            for point in (selection.push.P_L, selection.push.P_R)
+        )
         points = (g.P_L, g.P_R)
         contacts = (
             apply_homography(H, selection.push.P_L - self._radius * selection.normal_L),
@@ -224,7 +282,7 @@ class KheperaPusherAdapter(LeafSystem):
             pusher = features.pushers[robot]
             if not pusher.valid:
                 continue
-            alphas[which] = heading_error(pusher.position, pusher.heading, points[which])
+            alphas[which] = heading_error(pusher.position, pusher.heading, aims[which])
             depth = float(np.linalg.norm(points[which] - contacts[which]))
             gaps[which] = float(np.linalg.norm(points[which] - pusher.position)) - depth
         v_L, w_L, v_R, w_R = unicycle_commands(
@@ -247,25 +305,51 @@ class KheperaPusherAdapter(LeafSystem):
 
     # -- events and outputs ------------------------------------------------------------------
     def _mode_of(self, context) -> tuple[Phase, int]:
-        phase, role = context.get_discrete_state(self._mode).get_value()
-        return Phase(int(phase)), int(role)
+        mode = context.get_discrete_state(self._mode).get_value()
+        return Phase(int(mode[_PHASE])), int(mode[_ROLE])
 
     def _update(self, context, discrete_state):
-        phase, role = self._mode_of(context)
-        selection = self._selection.Eval(context).selection
+        mode = context.get_discrete_state(self._mode).get_value().copy()
+        phase, role, count = Phase(int(mode[_PHASE])), int(mode[_ROLE]), int(mode[_COUNT])
+        status = self._selection.Eval(context)
+        selection = status.selection
         features = self._features.Eval(context)
-        if selection is None or not features.valid:
+        if selection is None or not features.valid or phase in (Phase.DONE, Phase.STOPPED):
             return
-        if role < 0:
-            role = self._assign(features, selection)
+        arrived = all(self._commands.Eval(context).arrived)  # this frame's commands
+        if count == 0:
+            count = status.count
         servo = self._servo.Eval(context)
         if servo.converged:
             phase = Phase.DONE
-        elif phase in (Phase.TRAVEL, Phase.ALIGN, Phase.CONTACT):
-            # The commands output of this frame already holds the arrival flags.
-            if all(self._commands.Eval(context).arrived):
-                phase = Phase(int(phase) + 1)
-        discrete_state.get_mutable_vector(self._mode).SetFromVector([float(phase), float(role)])
+        elif phase == Phase.RETREAT:
+            if arrived and status.count > count:
+                phase, role, count = Phase.TRAVEL, -1, status.count
+        elif phase == Phase.PUSH:
+            window = None if np.isnan(mode[_WINDOW_T]) else StallWindow(*mode[_WINDOW_T:])
+            window, stalled = stall_step(
+                window,
+                context.get_time(),
+                servo.lyapunov,
+                duration=self._stall_window,
+                min_decrease=self._stall_decrease,
+            )
+            mode[_WINDOW_T], mode[_WINDOW_V] = window.start_time, window.start_value
+            if stalled:
+                reselections = status.count - 1
+                phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
+                mode[_WINDOW_T:] = np.nan
+        elif arrived:  # TRAVEL, ALIGN, CONTACT
+            phase = Phase(int(phase) + 1)
+        if role < 0 and phase != Phase.RETREAT:
+            role = self._assign(features, selection)
+        mode[_PHASE], mode[_ROLE], mode[_COUNT] = float(phase), float(role), float(count)
+        discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
+
+    def _calc_reselect(self, context, output):
+        mode = context.get_discrete_state(self._mode).get_value()
+        retreating = int(mode[_PHASE]) == Phase.RETREAT
+        output.SetAtIndex(0, mode[_COUNT] if retreating else -1.0)
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)
@@ -289,6 +373,7 @@ class KheperaPusherAdapter(LeafSystem):
             [
                 float(phase),
                 float(role),
+                context.get_discrete_state(self._mode).GetAtIndex(_COUNT),
                 commands.v[0],
                 commands.omega[0],
                 commands.v[1],
