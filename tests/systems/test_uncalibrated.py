@@ -1,0 +1,107 @@
+"""The controller side never reads the camera model, a pose, or the plant.
+
+Two checks: what the controller-side modules import (statically), and where the inputs of
+the controller-side systems come from in the built diagram (only image features and each
+other's outputs).
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+from pathlib import Path
+
+import pytest
+
+import pushviz_drake
+from pushviz_drake.diagram import build_diagram
+from pushviz_drake.scenario import load_scenario
+
+PACKAGE = Path(pushviz_drake.__file__).resolve().parent
+EXAMPLES = PACKAGE.parent / "examples"
+CONTROLLER_SIDE = [
+    "systems/controller.py",
+    "systems/khepera.py",
+    "core/selection.py",
+    "core/approach.py",
+    "core/stall.py",
+    "core/control_law.py",
+    "core/direction.py",
+    "core/push_points.py",
+    "core/pusher_kinematics.py",
+    "core/image_state.py",
+    "core/homography.py",
+    "perception/extract.py",
+    "perception/features.py",
+]
+#: Modules that know the camera, the plant or true poses.
+FORBIDDEN = (
+    "pushviz_drake.core.camera_model",
+    "pushviz_drake.scene",
+    "pushviz_drake.diagram",
+    "pushviz_drake.scenario",
+    "pushviz_drake.perception.projected",
+    "pushviz_drake.systems.probe",
+    "pydrake.multibody",
+    "pydrake.geometry",
+    "pydrake.systems.sensors",
+)
+
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("relative", CONTROLLER_SIDE)
+def test_controller_side_modules_do_not_import_the_camera_or_the_plant(relative):
+    imported = _imports(PACKAGE / relative)
+    bad = sorted(n for n in imported if n.startswith(FORBIDDEN))
+    assert not bad, f"{relative} imports {bad}"
+
+
+def test_controller_side_constructors_take_no_camera_or_pose():
+    from pushviz_drake.systems.controller import DirectionAndPointSelector, VisualServoController
+    from pushviz_drake.systems.khepera import KheperaPusherAdapter
+
+    for cls in (DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter):
+        names = set(inspect.signature(cls).parameters)
+        suspicious = {n for n in names if any(w in n for w in ("camera", "intrinsic", "pose"))}
+        assert not suspicious, f"{cls.__name__} takes {suspicious}"
+
+
+@pytest.mark.parametrize("mode", ["projected", "rendered"])
+def test_controller_side_inputs_come_only_from_features_and_each_other(mode):
+    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+    scenario.mode = mode
+    built = build_diagram(scenario)
+    controller_side = {built.selector, built.controller, built.adapter}
+    allowed = controller_side | {built.feature_source}
+    fed = 0
+    for (source, _), (sink, port) in _connections(built.diagram):
+        if sink in controller_side:
+            fed += 1
+            assert source in allowed, f"{sink.get_name()}.{port} fed by {source.get_name()}"
+    # features x3, selection x2, servo, reselect.
+    assert fed == 7
+    if mode == "rendered":
+        # The features themselves come from pixels only: the extractor's one input is the image.
+        inputs = [
+            built.feature_source.get_input_port(i).get_name()
+            for i in range(built.feature_source.num_input_ports())
+        ]
+        assert inputs == ["color_image"]
+
+
+def _connections(diagram):
+    """((source system, port name), (sink system, port name)) for every diagram connection."""
+    for (sink, input_index), (source, output_index) in diagram.connection_map().items():
+        yield (
+            (source, source.get_output_port(int(output_index)).get_name()),
+            (sink, sink.get_input_port(int(input_index)).get_name()),
+        )
