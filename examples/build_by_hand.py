@@ -63,6 +63,7 @@ def build(scenario):
             delta_gamma=math.radians(k.delta_gamma_deg),
             margin=math.radians(k.direction_margin_deg),
             directions=k.directions,
+            pusher_radius=scenario.pushers.radius,
         )
     )
     servo = builder.AddSystem(
@@ -70,7 +71,8 @@ def build(scenario):
             period=period,
             target_features=target,
             gains=gains,
-            max_speed_px=k.max_speed / k.speed_scale,
+            speed_scale=k.speed_scale,
+            max_speed=k.max_speed,
             rho_tolerance=k.rho_tolerance_px,
             phi_tolerance=math.radians(k.phi_tolerance_deg),
         )

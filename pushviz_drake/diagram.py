@@ -29,7 +29,7 @@ from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features
 from pushviz_drake.perception.features import ImageFeatures
-from pushviz_drake.scenario import Scenario
+from pushviz_drake.scenario import Scenario, ScenarioError
 from pushviz_drake.scene.builder import PushScene, add_push_scene, render_image, set_initial_state
 from pushviz_drake.scene.camera import camera_pose, intrinsics
 from pushviz_drake.systems.controller import (
@@ -152,12 +152,59 @@ class BuiltDiagram:
     visualizer: object | None = None
 
 
+def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
+    """Reject start layouts the system cannot run: raises ScenarioError naming the field.
+
+    The object (initial and target pose) and each robot's start must be fully in the camera's
+    image, and no robot may start overlapping the object (with 1 cm to spare).
+    """
+    from pushviz_drake.core.approach import point_in_polygon  # noqa: PLC0415
+    from pushviz_drake.core.kinematic_loop import pose_matrix  # noqa: PLC0415
+
+    camera = pinhole_camera(scenario)
+    o, p = scenario.object, scenario.pushers
+
+    def world(pose, points):
+        X = pose_matrix((pose.x, pose.y, math.radians(pose.yaw_deg)))
+        return (X[:2, :2] @ np.asarray(points, dtype=float).T).T + X[:2, 2]
+
+    def require_in_view(field_name, points_xy, z):
+        points = np.column_stack([points_xy, np.full(len(points_xy), z)])
+        if not np.all(camera.in_view(points)):
+            raise ScenarioError(f"{field_name}: not entirely inside the camera's image")
+
+    require_in_view("object.initial_pose", world(o.initial_pose, footprint), o.height)
+    if not o.target_image:
+        require_in_view("object.target_pose", world(o.target_pose, footprint), o.height)
+    ring = p.radius * np.array(
+        [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
+    )
+    X_WO = pose_matrix((o.initial_pose.x, o.initial_pose.y, math.radians(o.initial_pose.yaw_deg)))
+    X_OW = np.linalg.inv(X_WO)
+    for name in ("left_start", "right_start"):
+        start = getattr(p, name)
+        require_in_view(f"pushers.{name}", ring + (start.x, start.y), p.height)
+        local = (X_OW @ np.array([start.x, start.y, 1.0]))[:2]
+        edges = [(footprint[i], footprint[(i + 1) % len(footprint)]) for i in range(len(footprint))]
+        gap = min(_segment_distance(local, a, b) for a, b in edges)
+        if point_in_polygon(local, footprint) or gap < p.radius + 0.01:
+            raise ScenarioError(f"pushers.{name}: overlaps the object at its initial pose")
+
+
+def _segment_distance(point, a, b) -> float:
+    edge = b - a
+    t = float(np.clip((point - a) @ edge / (edge @ edge), 0.0, 1.0))
+    return float(np.linalg.norm(a + t * edge - point))
+
+
 def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     """Build the full diagram for ``scenario`` (Khepera pushers). ``meshcat``: a Meshcat
-    instance to visualise into, or None for a headless run."""
+    instance to visualise into, or None for a headless run. Raises ScenarioError for a start
+    layout that cannot run (see :func:`check_layout`)."""
     builder = DiagramBuilder()
     rendered = scenario.mode == "rendered"
     scene = add_push_scene(builder, scenario, camera=rendered)
+    check_layout(scenario, scene.footprint)
     plant = scene.plant
     period = 1.0 / scenario.camera.rate_hz
     target, image = target_features(scenario, scene)
@@ -201,6 +248,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             delta_gamma=math.radians(k.delta_gamma_deg),
             margin=math.radians(k.direction_margin_deg),
             directions=k.directions,
+            pusher_radius=scenario.pushers.radius,
         )
     )
     controller = builder.AddSystem(
@@ -208,9 +256,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             period=period,
             target_features=target,
             gains=gains,
-            max_speed_px=k.max_speed / k.speed_scale,
+            speed_scale=k.speed_scale,
+            max_speed=k.max_speed,
             rho_tolerance=k.rho_tolerance_px,
             phi_tolerance=math.radians(k.phi_tolerance_deg),
+            terminal_radius=k.terminal_radius_px,
         )
     )
     p = scenario.pushers

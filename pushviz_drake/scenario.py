@@ -132,6 +132,9 @@ class ControllerConfig:
     friction_margin_deg: float = 5.0
     #: Delta gamma of (60)-(61) (degrees).
     delta_gamma_deg: float = 10.0
+    #: Inside this image distance (px) of the goal the servo steers phi_bar to zero directly
+    #: (omega = -k_phi phi_bar) instead of (25); 0 turns it off. See core.control_law.
+    terminal_radius_px: float = 30.0
     #: Stop when rho_bar < rho_tolerance_px and |phi_bar| < phi_tolerance_deg.
     rho_tolerance_px: float = 3.0
     phi_tolerance_deg: float = 0.7
@@ -141,7 +144,7 @@ class ControllerConfig:
     approach_speed: float = 0.1
     #: While pushing, each robot steers (64) at the point this far (m, object frame) beyond its
     #: pushing point along the motion direction (0: at the point itself, as printed).
-    aim_ahead: float = 0.3
+    aim_ahead: float = 5.0
     #: Stall recovery: pushing counts as stalled when the Lyapunov value (54) falls by less
     #: than the fraction stall_decrease over stall_window seconds; the pushers then back off,
     #: the direction and points are chosen again from the current image, and the approach
@@ -259,6 +262,7 @@ def validate_scenario(s: Scenario) -> None:
     _require(0 <= k.friction_margin_deg < 30, "controller.friction_margin_deg",
              "must be in [0, 30)")
     _require(0 < k.delta_gamma_deg < 45, "controller.delta_gamma_deg", "must be in (0, 45)")
+    _require(k.terminal_radius_px >= 0, "controller.terminal_radius_px", "must be >= 0")
     _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
     _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")

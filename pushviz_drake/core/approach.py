@@ -280,17 +280,25 @@ def approach_command(
 
 
 def retreat_command(
-    position: np.ndarray, obstacle: np.ndarray, *, max_speed: float, margin: float = 0.02
+    position: np.ndarray,
+    heading: np.ndarray,
+    obstacle: np.ndarray,
+    *,
+    max_speed: float,
+    margin: float = 0.02,
 ) -> tuple[float, float, bool]:
-    """(v, omega, done) of a pusher backing straight away from the object (object frame).
+    """(v, omega, done) of a pusher moving straight away from the object (object frame).
 
-    Reverses at ``max_speed`` without turning until its centre is ``margin`` outside
-    ``obstacle`` (the footprint grown by the pusher radius plus a clearance), from where TRAVEL
-    can plan around the object.
+    Drives at ``max_speed`` without turning, backwards when its heading points towards the
+    object's centre (the origin of O; the usual case after pushing) and forwards otherwise,
+    until its centre is ``margin`` outside ``obstacle`` (the footprint grown by the pusher
+    radius plus a clearance), from where TRAVEL can plan around the object.
     """
+    position = np.asarray(position, dtype=float)
     if not point_in_polygon(position, inflate_polygon(obstacle, margin)):
         return 0.0, 0.0, True
-    return -float(max_speed), 0.0, False
+    away = 1.0 if float(np.asarray(heading, dtype=float) @ position) > 0.0 else -1.0
+    return away * float(max_speed), 0.0, False
 
 
 def must_yield(

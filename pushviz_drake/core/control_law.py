@@ -53,9 +53,23 @@ class ObjectCommand:
     scale: float
 
 
-def control_law(state: ImageState, gains: Gains) -> tuple[float, float]:
-    """(v, omega) of eqs. (24)-(25): v = k_rho rho cos(alpha), omega = k_phi phi - k_alpha alpha."""
+def control_law(
+    state: ImageState, gains: Gains, *, terminal_radius: float = 0.0
+) -> tuple[float, float]:
+    """(v, omega) of eqs. (24)-(25): v = k_rho rho cos(alpha), omega = k_phi phi - k_alpha alpha.
+
+    ``terminal_radius`` (px, 0: off) is an addition to the paper for the last pixels: inside
+    it omega = -k_phi phi. As rho_bar goes to zero, alpha_bar (the bearing of a goal a few
+    pixels away) swings with sub-pixel sideways offsets, and (25) turns the object after it,
+    by as much as the remaining travel allows under (43), leaving a heading error of degrees
+    that nothing can remove once rho_bar is zero. (25) reaches phi = 0 only through alpha;
+    near the goal the terminal law steers phi to zero directly (phi_bar grows with omega, so
+    -k_phi phi damps it) and lets the object run straight on, which leaves it beside the goal
+    by rho_t sin(alpha_t) at most, rho_t and alpha_t their values on entering.
+    """
     v = gains.k_rho * state.rho_bar * math.cos(state.alpha_bar)  # (24)
+    if state.rho_bar < terminal_radius:
+        return v, -gains.k_phi * state.phi_bar
     omega = gains.k_phi * state.phi_bar - gains.k_alpha * state.alpha_bar  # (25)
     return v, omega
 
@@ -109,9 +123,10 @@ def servo_command(
     r_left_x: float,
     r_right_x: float,
     max_speed: float,
+    terminal_radius: float = 0.0,
 ) -> ObjectCommand:
     """Control law (24)-(25), then forward-motion limits (43)-(44), then pusher saturation."""
-    v_raw, omega_raw = control_law(state, gains)
+    v_raw, omega_raw = control_law(state, gains, terminal_radius=terminal_radius)
     v, omega = forward_motion_limits(v_raw, omega_raw, r_left=r_left, r_right=r_right)
     limited = (v != v_raw) or (omega != omega_raw)
     v, omega, scale = saturate_speeds(

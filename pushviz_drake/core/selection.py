@@ -10,7 +10,7 @@ and the target image.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -26,6 +26,22 @@ _ORIGIN = np.zeros(2)
 DIRECTION_GRID = 1440
 #: The two ways of choosing the motion direction, see :func:`select_task`.
 DIRECTION_MODES = ("optimal", "face_normal")
+
+
+@dataclass(frozen=True)
+class LeverArms:
+    """Lever arms of the pushing points about the reference point (object frame, metres).
+
+    left, right: |r_L|, |r_R| for (44); left_x, right_x: their components along the motion
+    frame's x axis (y_O turned by -90 deg; the left point's is negative) for (62)-(63). They
+    are the object's own geometry, not a calibration: the servo turns them into its units by
+    the same documented ``speed_scale`` that turns its image speeds into robot speeds.
+    """
+
+    left: float
+    right: float
+    left_x: float
+    right_x: float
 
 
 @dataclass(frozen=True)
@@ -47,16 +63,39 @@ class Selection:
     #: True when the direction came from a search over candidates: the face normals, or the
     #: direction grid when the optimum of (53) had no pushing region.
     searched: bool
+    #: The body point (in O, metres) whose image plays G in the image state (6): the centre
+    #: G itself (the origin of O), or, for face-normal pushes, the midpoint of the pushing
+    #: points (see :func:`select_task`).
+    reference: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    #: Smallest turning radius (m) the pushes can give the reference point without the
+    #: robots sliding along the face: D / mu, D the depth of G ahead of the reference along y
+    #: (0 when the reference is G). See :func:`select_task`.
+    sliding_radius: float = 0.0
+
+    @property
+    def lever_arms(self) -> LeverArms:
+        """Lever arms about ``reference`` (metres, object frame); for (44) each length is at
+        least ``sliding_radius``."""
+        x_axis, _ = motion_frame_axes(self.y_O)
+        r_L = self.push.P_L - self.reference
+        r_R = self.push.P_R - self.reference
+        return LeverArms(
+            left=max(float(np.linalg.norm(r_L)), self.sliding_radius),
+            right=max(float(np.linalg.norm(r_R)), self.sliding_radius),
+            left_x=float(r_L @ x_axis),
+            right_x=float(r_R @ x_axis),
+        )
 
 
 def image_state_for(
-    H: np.ndarray, H_target: np.ndarray, y_O: np.ndarray
+    H: np.ndarray, H_target: np.ndarray, y_O: np.ndarray, reference: np.ndarray = _ORIGIN
 ) -> tuple[ImageState, np.ndarray, np.ndarray]:
-    """x_bar of eq. (6) in the image for body direction ``y_O``; also y_bar and y_bar*."""
-    G = apply_homography(H, _ORIGIN)
-    G_star = apply_homography(H_target, _ORIGIN)
-    y_bar = map_direction(H, _ORIGIN, y_O)
-    y_bar_star = map_direction(H_target, _ORIGIN, y_O)
+    """x_bar of eq. (6) in the image for body direction ``y_O`` and body point ``reference``
+    (G by default); also y_bar and y_bar* (the image directions at that point)."""
+    G = apply_homography(H, reference)
+    G_star = apply_homography(H_target, reference)
+    y_bar = map_direction(H, reference, y_O)
+    y_bar_star = map_direction(H_target, reference, y_O)
     return image_state(G, G_star, y_bar, y_bar_star), y_bar, y_bar_star
 
 
@@ -92,6 +131,7 @@ def select_task(
     delta_gamma: float,
     margin: float,
     directions: str = "optimal",
+    pusher_radius: float = 0.0,
 ) -> Selection:
     """Motion direction (Sec. 4) and pushing points (Sec. 5) from the first and target images.
 
@@ -110,6 +150,25 @@ def select_task(
     about G (for a face G projects onto), so a speed difference between the robots turns the
     object with the full lever arm. Pushing along a tilted direction instead moves the line of
     motion towards one point and leaves the object almost no turning authority to that side.
+    The point that plays G in the image state is then M, the midpoint of the two pushers'
+    centres at contact (the pushing points' midpoint moved ``pusher_radius`` back along the
+    normal). Two round robots that push along y and turn with the object (to keep pushing
+    along y) carry the object, without sliding, about a point of the line through their
+    centres, so M moves exactly along y as the unicycle (7) assumes. G, a depth d ahead of
+    that line, drifts sideways at omega d instead, and even the face midpoint drifts at
+    omega times the robots' radius: a bias of a degree or two in the direction of motion,
+    which is enough to freeze alpha_bar and phi_bar at a few degrees (where (25) gives
+    omega = 0) while rho_bar goes to zero. With M the lever arms of (5) are nearly lateral and
+    the lateral robot actions of Sec. 6.1 vanish. Reaching M* with phi_bar = 0 is reaching the
+    target pose.
+
+    Turning about a point of that line at curvature kappa moves G sideways at kappa D times
+    its forward speed (D the depth of G ahead of M); the floor's friction on the object then
+    has that ratio of lateral to forward force, which the robots can only supply by friction
+    at the face: kappa D <= mu. Faster turns make one robot fall behind and the object turn at
+    what friction allows (a fraction of the command, measured: a fifth on the 0.4 m deep
+    face). So the limit (43)-(44) uses a turning radius of at least D / mu
+    (``Selection.sliding_radius``), which keeps the commanded motion one the pushes can make.
 
     Raises ValueError when the object already sits on its target (no direction to the goal),
     NoPushingRegionError when no direction at all is pushable.
@@ -138,8 +197,13 @@ def select_task(
             if directions == "face_normal"
             else _unit_grid(DIRECTION_GRID)
         )
-        y_O, push = _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margin)
-        state, _, _ = image_state_for(H, H_target, y_O)
+        y_O, push = _best_pushable(
+            H, H_target, footprint, candidates, k, mu, delta_gamma, margin, directions,
+            pusher_radius,
+        )
+    reference = _reference(push, y_O, directions, pusher_radius)
+    state, _, _ = image_state_for(H, H_target, y_O, reference)
+    depth = float((_ORIGIN - reference) @ y_O)
     a = math.pi / 2 - margin
     return Selection(
         y_O=y_O,
@@ -150,7 +214,19 @@ def select_task(
         alpha_optimal=choice.alpha_bar,
         feasible=bool(abs(state.alpha_bar) <= a + 1e-9 and abs(state.psi_bar) <= a + 1e-9),
         searched=searched,
+        reference=reference,
+        sliding_radius=max(depth, 0.0) / mu,
     )
+
+
+def _reference(
+    push: PushPoints, y_O: np.ndarray, directions: str, pusher_radius: float
+) -> np.ndarray:
+    """The body point that plays G: for face-normal pushes the midpoint of the robots' centres
+    at contact, (P_L + P_R) / 2 - radius * y (y is the face's inward normal), else G."""
+    if directions == "face_normal":
+        return 0.5 * (push.P_L + push.P_R) - pusher_radius * np.asarray(y_O, dtype=float)
+    return _ORIGIN
 
 
 def _unit_grid(n: int) -> np.ndarray:
@@ -158,8 +234,11 @@ def _unit_grid(n: int) -> np.ndarray:
     return np.column_stack([np.cos(theta), np.sin(theta)])
 
 
-def _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margin):
-    """The pushable candidate direction with the smallest (violation of (42), V of (54))."""
+def _best_pushable(
+    H, H_target, footprint, candidates, k, mu, delta_gamma, margin, directions, pusher_radius
+):
+    """The pushable candidate direction with the smallest (violation of (42), V of (54) without
+    its rho_bar term)."""
     a = math.pi / 2 - margin
     best = None
     for y_O in candidates:
@@ -167,9 +246,12 @@ def _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margi
             push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
         except NoPushingRegionError:
             continue
-        state, _, _ = image_state_for(H, H_target, y_O)
+        reference = _reference(push, y_O, directions, pusher_radius)
+        state, _, _ = image_state_for(H, H_target, y_O, reference)
         violation = max(abs(state.alpha_bar), abs(state.psi_bar)) - a
-        key = (max(violation, 0.0), lyapunov_value(state, **k))
+        # (53) compares directions by V of (54) at one rho_bar; with a reference point per
+        # face rho_bar differs by the offsets between them, which must not decide.
+        key = (max(violation, 0.0), lyapunov_value(replace(state, rho_bar=0.0), **k))
         if best is None or key < best[0]:
             best = (key, y_O, push)
     if best is None:
@@ -179,38 +261,25 @@ def _best_pushable(H, H_target, footprint, candidates, k, mu, delta_gamma, margi
 
 @dataclass(frozen=True)
 class ServoGeometry:
-    """Everything the servo needs from one image, in image-frame pixels."""
+    """What the servo measures in one image, in image-frame pixels."""
 
     state: ImageState
-    #: Image of the centre G, and of the motion direction y at G.
+    #: Image of the reference point (G, or M for face-normal pushes) and of the motion
+    #: direction y there.
     centre: np.ndarray
     y_bar: np.ndarray
     #: Images of the pushing points.
     P_L: np.ndarray
     P_R: np.ndarray
-    #: Lever arms |r_L|, |r_R| (44) and their lateral components (62)-(63), in px.
-    r_left: float
-    r_right: float
-    r_left_x: float
-    r_right_x: float
 
 
 def servo_geometry(H: np.ndarray, H_target: np.ndarray, selection: Selection) -> ServoGeometry:
-    """Image state (6) and image lever arms for the selected direction and points."""
-    state, y_bar, _ = image_state_for(H, H_target, selection.y_O)
-    G = apply_homography(H, _ORIGIN)
-    P_L = apply_homography(H, selection.push.P_L)
-    P_R = apply_homography(H, selection.push.P_R)
-    x_axis, _ = motion_frame_axes(y_bar)
-    r_L, r_R = P_L - G, P_R - G
+    """Image state (6) for the selected direction and reference point, and the points' images."""
+    state, y_bar, _ = image_state_for(H, H_target, selection.y_O, selection.reference)
     return ServoGeometry(
         state=state,
-        centre=G,
+        centre=apply_homography(H, selection.reference),
         y_bar=y_bar,
-        P_L=P_L,
-        P_R=P_R,
-        r_left=float(np.linalg.norm(r_L)),
-        r_right=float(np.linalg.norm(r_R)),
-        r_left_x=float(r_L @ x_axis),
-        r_right_x=float(r_R @ x_axis),
+        P_L=apply_homography(H, selection.push.P_L),
+        P_R=apply_homography(H, selection.push.P_R),
     )

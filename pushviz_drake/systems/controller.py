@@ -63,6 +63,7 @@ class DirectionAndPointSelector(LeafSystem):
         delta_gamma: float,
         margin: float,
         directions: str = "optimal",
+        pusher_radius: float = 0.0,
     ):
         super().__init__()
         if not target_features.valid:
@@ -74,6 +75,7 @@ class DirectionAndPointSelector(LeafSystem):
         self._delta_gamma = float(delta_gamma)
         self._margin = float(margin)
         self._directions = directions
+        self._pusher_radius = float(pusher_radius)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
@@ -104,6 +106,7 @@ class DirectionAndPointSelector(LeafSystem):
                 delta_gamma=self._delta_gamma,
                 margin=self._margin,
                 directions=self._directions,
+                pusher_radius=self._pusher_radius,
             )
             message = "selected" if status.count == 0 else f"re-selected ({status.count})"
             status = SelectionStatus(selection=selection, message=message, count=status.count + 1)
@@ -158,9 +161,15 @@ class VisualServoController(LeafSystem):
         - telemetry
 
     - ``features``: ``ImageFeatures`` of the current image; ``selection``: ``SelectionStatus``.
-    - ``servo``: ``ServoOutput``: the image state, the image lever arms and the object command
-      (v in px/s, omega in rad/s) after (43)-(44) and the pusher speed cap ``max_speed_px``
-      (px/s; the scenario's m/s cap divided by the documented ``speed_scale``).
+    - ``servo``: ``ServoOutput``: the image state and the object command (v in px/s, omega in
+      rad/s) after (43)-(44) and the pusher speed cap.
+
+    Units. A robot is sent ``speed_scale`` (m/s per px/s, the documented gain of the units
+    rule) times an image speed, so v reaches the object as ``speed_scale * v`` m/s, while
+    omega (rad/s) is what the robots' speed difference makes the object turn at: (62)-(63) are
+    evaluated with the pushing points' lever arms from the object's own geometry (metres)
+    divided by ``speed_scale``. In those units (43)-(44) say exactly that no robot is asked to
+    back off, and ``max_speed`` (m/s) becomes ``max_speed / speed_scale``.
     - ``telemetry``: vector, see ``CONTROLLER_TELEMETRY``.
 
     Stops (command zero, latched in state) when rho_bar < ``rho_tolerance`` (px) and
@@ -173,14 +182,18 @@ class VisualServoController(LeafSystem):
         period: float,
         target_features: ImageFeatures,
         gains: Gains,
-        max_speed_px: float,
+        speed_scale: float,
+        max_speed: float,
         rho_tolerance: float,
         phi_tolerance: float,
+        terminal_radius: float = 0.0,
     ):
         super().__init__()
         self._target = target_features
+        self._terminal_radius = float(terminal_radius)
         self._gains = gains
-        self._max_speed_px = float(max_speed_px)
+        self._speed_scale = float(speed_scale)
+        self._max_speed_px = float(max_speed) / self._speed_scale
         self._rho_tolerance = float(rho_tolerance)
         self._phi_tolerance = float(phi_tolerance)
         self._features = self.DeclareAbstractInputPort(
@@ -220,14 +233,17 @@ class VisualServoController(LeafSystem):
         geometry = servo_geometry(
             features.object_homography, self._target.object_homography, selection
         )
+        arms = selection.lever_arms
+        k = 1.0 / self._speed_scale
         command = servo_command(
             geometry.state,
             self._gains,
-            r_left=geometry.r_left,
-            r_right=geometry.r_right,
-            r_left_x=geometry.r_left_x,
-            r_right_x=geometry.r_right_x,
+            r_left=k * arms.left,
+            r_right=k * arms.right,
+            r_left_x=k * arms.left_x,
+            r_right_x=k * arms.right_x,
             max_speed=self._max_speed_px,
+            terminal_radius=self._terminal_radius,
         )
         if converged:
             command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)

@@ -92,14 +92,17 @@ class KheperaPusherAdapter(LeafSystem):
     the start by the shorter total distance.
 
     While pushing, robot i at image position p_i with heading h_i pushes point P_i:
-    v_i = (v + r_ix omega) (62)-(63) plus ``k_contact`` times its image gap to the contact
-    position (an addition to the paper that closes gaps opened by slip), times
-    ``speed_scale`` (m/s per px/s), clipped to [0, ``max_speed``]; omega_i = -k_omega alpha_i
-    (64), with alpha_i measured towards the image of the point ``aim_ahead`` metres beyond P_i
-    along y (in the object frame). Steering at P_i itself, as (64) is printed, turns a robot
-    that has drifted sideways by e to atan(e / radius) off the motion direction, so it slides
-    along the face and leaves its point for good; aiming ahead keeps the heading within
-    atan(e / (radius + aim_ahead)) and the contacts where they were chosen.
+    v_i = (v + r_ix omega) (62)-(63), with r_ix the lateral lever arm from the object's
+    geometry in metres over ``speed_scale`` (see VisualServoController: the object then turns
+    at omega), plus ``k_contact`` times its gap to the contact position (an addition to
+    the paper that closes gaps opened by slip), times ``speed_scale`` (m/s per px/s), clipped
+    to [0, ``max_speed``]; omega_i = -k_omega alpha_i (64), with alpha_i measured in the object
+    frame (through the measured homography) towards the point ``aim_ahead`` metres beyond the
+    robot's contact position along y. Steering at P_i itself, as (64) is printed, turns a
+    robot that has drifted sideways by e to atan(e / radius) off the motion direction; as the
+    contact sticks, the object then moves that much off y, which the unicycle model (7) does
+    not know and which holds alpha_bar and phi_bar at a few degrees while rho_bar goes to zero.
+    Aiming far ahead keeps each robot pushing along y within atan(e / aim_ahead).
     """
 
     def __init__(
@@ -120,7 +123,7 @@ class KheperaPusherAdapter(LeafSystem):
         stall_window: float = 4.0,
         stall_decrease: float = 0.05,
         max_reselections: int = 3,
-        aim_ahead: float = 0.3,
+        aim_ahead: float = 5.0,
     ):
         super().__init__()
         self._radius = float(radius)
@@ -242,8 +245,9 @@ class KheperaPusherAdapter(LeafSystem):
         for robot, pusher in enumerate(features.pushers):
             if pusher.valid:
                 position = apply_homography(H_inv, pusher.position)
+                heading = unmap_direction(features.object_homography, position, pusher.heading)
                 v[robot], _, arrived[robot] = retreat_command(
-                    position, self._obstacle, max_speed=self._approach_speed
+                    position, heading, self._obstacle, max_speed=self._approach_speed
                 )
         return PusherCommands(tuple(v), (0.0, 0.0), tuple(arrived))
 
@@ -266,30 +270,29 @@ class KheperaPusherAdapter(LeafSystem):
         servo = self._servo.Eval(context)
         if not servo.active or servo.converged:
             return PusherCommands()
-        g, c = servo.geometry, servo.command
+        c = servo.command
+        arms = selection.lever_arms
         H = features.object_homography
-        aims = tuple(
-            apply_homography(H, point + self._aim_ahead * selection.y_O)
-            for point in (selection.push.P_L, selection.push.P_R)
-        )
-        points = (g.P_L, g.P_R)
-        contacts = (
-            apply_homography(H, selection.push.P_L - self._radius * selection.normal_L),
-            apply_homography(H, selection.push.P_R - self._radius * selection.normal_R),
-        )
+        H_inv = invert_homography(H)
         alphas, gaps = [0.0, 0.0], [0.0, 0.0]
+        sides = ((selection.push.P_L, selection.normal_L), (selection.push.P_R, selection.normal_R))
         for which, robot in enumerate((role, 1 - role)):
             pusher = features.pushers[robot]
             if not pusher.valid:
                 continue
-            alphas[which] = heading_error(pusher.position, pusher.heading, aims[which])
-            depth = float(np.linalg.norm(points[which] - contacts[which]))
-            gaps[which] = float(np.linalg.norm(points[which] - pusher.position)) - depth
+            # In the object frame, reached through the measured homography (as the approach).
+            position = apply_homography(H_inv, pusher.position)
+            heading = unmap_direction(H, position, pusher.heading)
+            point, normal = sides[which]
+            contact = point - self._radius * normal
+            aim = contact + self._aim_ahead * selection.y_O
+            alphas[which] = heading_error(position, heading, aim)
+            gaps[which] = float((contact - position) @ normal) / self._speed_scale
         v_L, w_L, v_R, w_R = unicycle_commands(
             c.v,
             c.omega,
-            r_left_x=g.r_left_x,
-            r_right_x=g.r_right_x,
+            r_left_x=arms.left_x / self._speed_scale,
+            r_right_x=arms.right_x / self._speed_scale,
             alpha_left=alphas[0],
             alpha_right=alphas[1],
             k_omega=self._k_omega,

@@ -56,7 +56,11 @@ def test_separate_sides_keep_the_direct_pairing():
 def test_retreat_backs_out_of_the_grown_object_and_then_stops():
     touching = np.array([-0.4 - RADIUS, 0.1])
     assert point_in_polygon(touching, OBSTACLE)
-    v, omega, done = retreat_command(touching, OBSTACLE, max_speed=0.1)
+    facing_the_object = np.array([1.0, 0.0])
+    v, omega, done = retreat_command(touching, facing_the_object, OBSTACLE, max_speed=0.1)
     assert (v, omega, done) == (-0.1, 0.0, False)
+    # A pusher that has turned its back to the object drives forwards to get away.
+    v, _, _ = retreat_command(touching, -facing_the_object, OBSTACLE, max_speed=0.1)
+    assert v == 0.1
     clear = np.array([-0.4 - RADIUS - 0.03 - 0.03, 0.1])
-    assert retreat_command(clear, OBSTACLE, max_speed=0.1) == (0.0, 0.0, True)
+    assert retreat_command(clear, facing_the_object, OBSTACLE, max_speed=0.1) == (0.0, 0.0, True)

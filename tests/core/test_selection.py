@@ -65,12 +65,42 @@ def test_optimal_mode_tilts_the_direction_and_face_normal_mode_does_not():
     assert normal.feasible
 
 
-def test_servo_geometry_reports_symmetric_image_lever_arms_for_a_face_normal():
-    selection = _select((-0.5, 0.0, 0.0), (0.4, 0.0, 0.0), "face_normal")
+def test_face_normal_pushes_use_the_robots_contact_midpoint_and_friction_turning_radius():
+    radius = 0.065
+    selection = select_task(
+        _homography(-0.5, 0.0, 0.0),
+        _homography(0.4, 0.0, 0.0),
+        BOX,
+        directions="face_normal",
+        pusher_radius=radius,
+        **KW,
+    )
+    # The -x face is pushed: the robots' centres touch it at x = -0.4 - radius.
+    assert np.allclose(selection.reference, (-0.4 - radius, 0.0))
+    arms = selection.lever_arms
+    y_L = selection.push.P_L[1]
+    assert arms.left_x == pytest.approx(-y_L) and arms.right_x == pytest.approx(y_L)
+    # G lies 0.465 m ahead of that line; with mu = 0.5 the robots can turn the object no
+    # tighter than 0.93 m without sliding along the face, well above |r| = 0.136 m.
+    assert selection.sliding_radius == pytest.approx((0.4 + radius) / 0.5)
+    assert arms.left == arms.right == pytest.approx(selection.sliding_radius)
     g = servo_geometry(_homography(-0.5, 0.0, 0.0), _homography(0.4, 0.0, 0.0), selection)
-    assert g.r_left_x == pytest.approx(-g.r_right_x)
-    assert g.r_left == pytest.approx(500.0 * np.hypot(0.4, selection.push.P_L[1]))
+    # rho_bar is measured between the images of the reference point at both poses.
     assert g.state.rho_bar == pytest.approx(450.0)
+    assert np.allclose(g.centre, 500.0 * np.array([-0.5 - 0.4 - radius, 0.0]))
+
+
+def test_optimal_mode_keeps_g_as_reference_and_the_plain_lever_arms():
+    selection = _select((-0.5, 0.0, 20.0), (0.3, 0.1, 0.0), "optimal")
+    assert np.allclose(selection.reference, 0.0) and selection.sliding_radius == 0.0
+    assert selection.lever_arms.left == pytest.approx(selection.push.r_left)
+
+
+def test_reselection_near_the_goal_prefers_the_face_that_looks_at_it():
+    # Beside the goal (the law's stall): the face whose normal points at the goal wins,
+    # although rho_bar measured from its reference point is a few pixels larger.
+    selection = _select((0.29, 0.167, 1.0), (0.3, 0.1, 0.0), "face_normal")
+    assert np.allclose(selection.y_O, (0.0, -1.0))
 
 
 def test_an_unknown_direction_mode_is_rejected():
