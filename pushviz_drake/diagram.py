@@ -351,6 +351,9 @@ class RunResult:
     frames: int = 0
     #: Simulated time at which the servo reported convergence (None: never).
     converged_time: float | None = None
+    #: How the run ended: "converged" (servo within tolerance), "stopped" (a stall with no
+    #: re-selection left: robots halted) or "timeout" (the scenario's duration ran out).
+    termination: str = "timeout"
     selection_message: str = ""
     selection: object | None = None
     #: Number of selections made (1 + the re-selections after stalls).
@@ -424,6 +427,7 @@ def run_scenario(
     controller = built.controller
     report = _Progress(duration=scenario.duration, enabled=progress)
     done_at: list[float] = []
+    stopped_at: list[float] = []
 
     def monitor(root_context):
         t = root_context.get_time()
@@ -439,6 +443,7 @@ def run_scenario(
             if t - done_at[0] >= SETTLE_TIME:
                 return EventStatus.ReachedTermination(diagram, "converged")
         if phase == Phase.STOPPED:
+            stopped_at.append(t)
             return EventStatus.ReachedTermination(diagram, "stopped")
         return EventStatus.DidNothing()
 
@@ -466,6 +471,7 @@ def run_scenario(
         wall_time=time.perf_counter() - wall_start,
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
+        termination="converged" if done_at else "stopped" if stopped_at else "timeout",
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,

@@ -6,6 +6,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pushviz_drake.diagram import run_scenario
@@ -38,11 +39,18 @@ def test_example_scenario_runs_rendered(path):
 
 
 @pytest.mark.timeout(120)
-def test_the_hand_built_diagram_runs(capsys):
+def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     spec = importlib.util.spec_from_file_location("build_by_hand", EXAMPLES / "build_by_hand.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.main(["--duration", str(SMOKE_DURATION)]) == 0
     out = capsys.readouterr().out
     assert "final error:" in out
-    assert "rho_bar =   373" in out  # the Fig. 12 start, seen through the rendered camera
+    printed = [line for line in out.splitlines() if line.startswith("t =   1.0 s")]
+    rho_by_hand = float(printed[0].split("rho_bar =")[1].split("px")[0])
+    # The same scenario through run_scenario: the same image state after 1 s.
+    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+    scenario.duration = SMOKE_DURATION
+    result = run_scenario(scenario)
+    rho = result.column("rho_bar")[list(np.round(result.times, 6)).index(1.0)]
+    assert rho_by_hand == pytest.approx(rho, abs=0.05)

@@ -5,7 +5,7 @@ this script copies them out, e.g. to inspect them in a mesh viewer or to print t
 
 Example::
 
-    python tools/make_textures.py examples/paper_fig12.yaml --out /tmp/pushviz-models
+    python tools/make_textures.py examples/khepera_fig12.yaml --out /tmp/pushviz-models
 """
 
 from __future__ import annotations

@@ -62,10 +62,11 @@ def control_law(
     it omega = -k_phi phi. As rho_bar goes to zero, alpha_bar (the bearing of a goal a few
     pixels away) swings with sub-pixel sideways offsets, and (25) turns the object after it,
     by as much as the remaining travel allows under (43), leaving a heading error of degrees
-    that nothing can remove once rho_bar is zero. (25) reaches phi = 0 only through alpha;
-    near the goal the terminal law steers phi to zero directly (phi_bar grows with omega, so
-    -k_phi phi damps it) and lets the object run straight on, which leaves it beside the goal
-    by rho_t sin(alpha_t) at most, rho_t and alpha_t their values on entering.
+    that nothing can remove once rho_bar is zero: (25) reaches phi = 0 only through alpha.
+    Inside the radius the heading is steered to zero directly (phi_bar grows with omega, so
+    -k_phi phi damps it) and the object runs on along y, which leaves it beside the goal by at
+    most rho_t sin(alpha_t), rho_t and alpha_t their values on entering. (Blending (25) into
+    this over the radius was tried: on the Fig. 12 run it left 3.3 deg.)
     """
     v = gains.k_rho * state.rho_bar * math.cos(state.alpha_bar)  # (24)
     if state.rho_bar < terminal_radius:

@@ -45,6 +45,7 @@ def run_metrics(result) -> dict:
         "mode": s.mode,
         "success": success,
         "converged": result.converged_time is not None,
+        "termination": result.termination,
         "final_position_error_m": position_error,
         "final_yaw_error_deg": math.degrees(yaw_error),
         "converged_time_s": result.converged_time,

@@ -156,3 +156,26 @@ def test_servo_command_unlimited_flag():
     )
     assert not cmd.limited and cmd.scale == 1.0
     assert (cmd.v, cmd.omega) == (cmd.v_raw, cmd.omega_raw)
+
+
+# -- the terminal phase (an addition to the paper, core.control_law.control_law) ---------------
+
+
+def _terminal_state(rho, alpha, phi):
+    return ImageState(rho_bar=rho, alpha_bar=alpha, phi_bar=phi, psi_bar=phi - alpha)
+
+
+def test_outside_the_terminal_radius_the_law_is_the_papers():
+    gains = Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4)
+    state = _terminal_state(40.0, 0.1, -0.05)
+    assert control_law(state, gains, terminal_radius=30.0) == control_law(state, gains)
+
+
+def test_inside_the_terminal_radius_the_heading_is_steered_to_zero():
+    gains = Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4)
+    alpha, phi = 0.3, 0.05
+    v, omega = control_law(_terminal_state(15.0, alpha, phi), gains, terminal_radius=30.0)
+    # phi_bar grows with omega, so -k_phi phi turns the object back towards phi = 0; alpha,
+    # ill-defined this close to the goal, is ignored; v is (24).
+    assert omega == pytest.approx(-0.4 * phi)
+    assert v == pytest.approx(0.2 * 15.0 * math.cos(alpha))

@@ -1,17 +1,12 @@
-"""Closed loop with the Khepera pushers (projected mode: exact image points, real physics).
-
-The Fig. 12 start: the first push (short face) brings the box most of the way, then the law
-(24)-(25) stalls with the goal beside the object once (43) binds. The stall is detected, the
-pushers back off, the long face is selected from the current image, and the second push parks
-the box. Asserted: the approach and the retreat never drive into the object; the stall and the
-re-selection happen; the position ends inside the paper's 2 cm. Not asserted: the yaw
-tolerance of 2 deg, which this run misses (measured 2.01 deg: at a few cm from the goal the
-limit (43) leaves the law no rotation to correct the heading error that the second contact
-caused).
+"""The Khepera system end to end: the paper's three experiments and three cameras rendered
+(RGB images through the OpenCV extractor), more starts projected (exact image points), all
+with real contact physics and the same controller settings; judged against ground truth.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 from pathlib import Path
 
@@ -20,63 +15,147 @@ import pytest
 
 from pushviz_drake.core.approach import Phase, point_in_polygon
 from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.scenario import Pose2d, load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: The approach must be over (pushing started) within this simulated time (s).
-APPROACH_TIME_LIMIT = 10.0
-#: The paper's position tolerance (m); measured at the end: 0.001 m.
-FINAL_DISTANCE_LIMIT = 0.02
-#: The first push leaves the box at least this far away (m; measured 0.062 m) when it stalls.
-STALL_DISTANCE_MIN = 0.04
+APPROACH_TIME_LIMIT = 12.0
+#: Forward-only pushing: the object's path stays close to the straight line.
+PATH_RATIO_LIMIT = 1.3
+#: Rendered runs take about 1.4 s of wall time per simulated second on 2 cores.
+RENDERED_TIMEOUT = 300
+
+_CACHE: dict = {}
 
 
-@pytest.fixture(scope="module")
-def fig12_projected():
-    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+def _run(key, scenario):
+    if key not in _CACHE:
+        _CACHE[key] = run_scenario(scenario)
+    return _CACHE[key]
+
+
+def _paper(name: str):
+    return load_scenario(EXAMPLES / f"{name}.yaml")
+
+
+def _with_camera(name: str):
+    scenario = _paper("khepera_fig12")
+    scenario.name = f"khepera_fig12_{name}"
+    scenario.camera = dataclasses.replace(scenario.camera, **CAMERAS[name])
+    return scenario
+
+
+#: Cameras other than the examples' one (fx = fy from a 55 deg field of view, centred).
+CAMERAS = {
+    # fx != fy and a principal point 30 px right and 40 px below the centre.
+    "anisotropic_offcentre": dict(fx=900.0, fy=800.0, cx=610.0, cy=520.0),
+    # Strongly oblique: 30 deg above the table plane, from the front right corner.
+    "oblique": dict(position=[1.1, -1.1, 0.9]),
+}
+
+#: More starts (projected mode): (initial pose, target pose, left and right robot start).
+STARTS = {
+    "far_left": ((-0.45, 0.10, 108), (0.3, 0.1, 90), (-0.9, 0.35), (-0.9, -0.1)),
+    "rotated_minus_28": ((-0.17, 0.07, 62), (0.3, 0.1, 90), (-0.75, 0.3), (-0.7, -0.2)),
+    "short_push": ((-0.08, 0.13, 83), (0.3, 0.1, 90), (-0.6, 0.35), (-0.6, -0.15)),
+    "straight": ((-0.28, 0.15, 84), (0.3, 0.1, 90), (-0.8, 0.35), (-0.8, -0.1)),
+    # The target lies behind the object as the examples push it: the other long face.
+    "target_behind": ((0.4, 0.1, 95), (-0.3, 0.1, 90), (0.8, 0.3), (0.75, -0.2)),
+    "target_behind_2": ((0.35, 0.25, 80), (-0.3, 0.1, 90), (0.85, 0.45), (0.8, 0.05)),
+}
+
+
+def _start(name: str):
+    initial, target, left, right = STARTS[name]
+    scenario = copy.deepcopy(_paper("khepera_fig12"))
+    scenario.name = name
     scenario.mode = "projected"
-    scenario.duration = 120.0
-    return run_scenario(scenario)
+    scenario.object.initial_pose = Pose2d(*initial)
+    scenario.object.target_pose = Pose2d(*target)
+    scenario.pushers.left_start = Pose2d(*left, 0.0)
+    scenario.pushers.right_start = Pose2d(*right, 0.0)
+    return scenario
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(300)
-def test_approach_reaches_the_pushing_points_without_entering_the_object(fig12_projected):
-    r = fig12_projected
-    phase = r.column("phase")
+def _assert_parks(result):
+    m, tol = result.metrics, result.scenario.success
+    assert m["converged"], f"{m['name']}: the servo never reported convergence"
+    assert m["final_position_error_m"] < tol.position_tolerance, m
+    assert m["final_yaw_error_deg"] < tol.yaw_tolerance_deg, m
+    target = result.scenario.object.target_pose
+    straight = math.dist(result.object_poses[0, :2], (target.x, target.y))
+    assert m["object_path_length_m"] < PATH_RATIO_LIMIT * straight, m
+
+
+def _assert_clean_approach(result):
+    phase = result.column("phase")
     pushing = np.flatnonzero(phase >= Phase.PUSH)
     assert len(pushing) > 0, "the approach never finished"
-    assert r.times[pushing[0]] < APPROACH_TIME_LIMIT
-    footprint = r.footprint
-    radius = r.scenario.pushers.radius
-    not_pushing = np.flatnonzero(phase != Phase.PUSH)
-    for k in not_pushing:
-        x, y, yaw = r.object_poses[k]
+    assert result.times[pushing[0]] < APPROACH_TIME_LIMIT
+    footprint, radius = result.footprint, result.scenario.pushers.radius
+    for k in np.flatnonzero(phase != Phase.PUSH):
+        x, y, yaw = result.object_poses[k]
         c, s = math.cos(yaw), math.sin(yaw)
         for i in range(2):
-            d = r.pusher_poses[k, i, :2] - (x, y)
+            d = result.pusher_poses[k, i, :2] - (x, y)
             local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-            # The pusher's centre stays out of the footprint grown by its radius (less 5 mm
-            # of hydroelastic compliance while it touches).
+            # The robot's centre stays out of the footprint grown by its radius (less 5 mm of
+            # hydroelastic compliance while it touches).
             grown = footprint * (1.0 + (radius - 0.005) / np.abs(footprint).max(axis=0))
-            assert not point_in_polygon(local, grown), f"pusher {i} inside the object at {k}"
+            assert not point_in_polygon(local, grown), f"robot {i} inside the object at {k}"
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(RENDERED_TIMEOUT)
+@pytest.mark.parametrize("name", ["khepera_fig12", "khepera_fig13", "khepera_fig14"])
+def test_paper_experiment_parks_the_box_rendered(name):
+    result = _run(name, _paper(name))
+    assert result.scenario.mode == "rendered"
+    _assert_parks(result)
+    _assert_clean_approach(result)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(RENDERED_TIMEOUT)
+@pytest.mark.parametrize("camera", sorted(CAMERAS))
+def test_other_cameras_park_the_box_rendered(camera):
+    result = _run(camera, _with_camera(camera))
+    assert result.scenario.mode == "rendered"
+    _assert_parks(result)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+@pytest.mark.parametrize("name", sorted(STARTS))
+def test_more_starts_park_the_box_projected(name):
+    result = _run(name, _start(name))
+    _assert_parks(result)
+    _assert_clean_approach(result)
+
+
+def _stalling_start(max_reselections: int):
+    """A short-face push from 20 deg to 0 deg: (43) binds and the law stalls 7 cm beside the
+    goal (measured), alpha_bar running to 90 deg."""
+    scenario = copy.deepcopy(_paper("khepera_fig12"))
+    scenario.name = f"stalling_start_{max_reselections}"
+    scenario.mode = "projected"
+    scenario.duration = 160.0
+    scenario.object.initial_pose = Pose2d(-0.35, 0.2, 20.0)
+    scenario.object.target_pose = Pose2d(0.3, 0.1, 0.0)
+    scenario.pushers.left_start = Pose2d(-0.85, 0.35, 0.0)
+    scenario.pushers.right_start = Pose2d(-0.85, 0.0, 0.0)
+    scenario.controller.max_reselections = max_reselections
+    return scenario
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(300)
-def test_a_stall_is_detected_and_the_second_push_parks_the_box(fig12_projected):
-    r = fig12_projected
-    target = r.scenario.object.target_pose
-    count = r.column("selection_count")
-    first = np.flatnonzero(count == 1)
-    second = np.flatnonzero(count == 2)
-    assert len(first) and len(second), "no re-selection happened"
-    distance = np.hypot(*(r.object_poses[:, :2] - (target.x, target.y)).T)
-    assert math.dist(r.object_poses[0, :2], (target.x, target.y)) > 0.6
-    assert distance[first[-1]] > STALL_DISTANCE_MIN
-    # The second selection pushes another face: the motion directions differ by 90 deg.
-    assert r.metrics["reselections"] == 1
-    assert abs(r.selection.y_O @ (1.0, 0.0)) < 1e-9
-    assert r.metrics["final_position_error_m"] < FINAL_DISTANCE_LIMIT
-    # Forward-only pushing: the object's path is not much longer than the straight line.
-    assert r.metrics["object_path_length_m"] < 1.3 * distance[0]
+def test_the_plain_law_stalls_and_the_recovered_run_parks_the_box():
+    plain = _run("plain", _stalling_start(0))
+    assert plain.metrics["termination"] == "stopped"
+    assert plain.metrics["reselections"] == 0
+    assert plain.metrics["final_position_error_m"] > 0.04
+    recovered = _run("recovered", _stalling_start(3))
+    assert recovered.metrics["reselections"] >= 1
+    _assert_parks(recovered)
+    _assert_clean_approach(recovered)

@@ -1,0 +1,241 @@
+"""Measure the Khepera pipeline's speed and memory and write BENCHMARKS.md.
+
+    python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md]
+
+Prints a table and writes it (with the machine it ran on) to ``--out``:
+
+- per-frame feature extraction (ArUco + edge refinement + homography fit) and control (image
+  state, (24)-(25) with (43)-(44), (62)-(64) for both robots) at 640 x 480 and 1280 x 960,
+  median and 95th percentile over ``--frames`` rendered frames of the Fig. 12 scene;
+- real-time factor (simulated / wall seconds) and peak resident memory of a full Fig. 12 run
+  in rendered and in projected mode, each in a fresh process.
+
+Runs are sequential, so nothing competes for the cores; compare numbers within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "examples" / "khepera_fig12.yaml"
+
+
+def _frames(width: int, height: int, count: int):
+    from pushviz_drake.scenario import Pose2d, load_scenario
+    from pushviz_drake.scene.builder import render_image
+
+    scenario = load_scenario(SCENARIO)
+    scenario.camera.width, scenario.camera.height = width, height
+    start, target = scenario.object.initial_pose, scenario.object.target_pose
+    images = []
+    for k in range(count):
+        s = k / max(count - 1, 1)
+        pose = Pose2d(
+            start.x + s * (target.x - start.x),
+            start.y + s * (target.y - start.y),
+            start.yaw_deg + s * (target.yaw_deg - start.yaw_deg),
+        )
+        images.append(render_image(scenario, object_pose=pose, pushers=True))
+    target_image = render_image(scenario, object_pose=target, pushers=False)
+    return scenario, images, target_image
+
+
+def frame_timings(width: int, height: int, count: int) -> dict:
+    """Median and p95 (ms) of feature extraction and of control per frame."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pushviz_drake.core.control_law import Gains, servo_command
+    from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+    from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
+    from pushviz_drake.core.selection import select_task, servo_geometry
+    from pushviz_drake.diagram import pushing_mu
+    from pushviz_drake.perception.extract import MarkerDetector, extract_features
+    from pushviz_drake.scene.builder import add_push_scene
+
+    scenario, images, target_image = _frames(width, height, count)
+    k = scenario.controller
+    scene = add_push_scene(DiagramBuilder(), scenario, camera=False)
+    footprint = scene.footprint
+    layouts = dict(
+        object_layout=scene.object_layout,
+        footprint=footprint,
+        pusher_layouts=scene.pusher_layouts,
+    )
+    detector = MarkerDetector()
+    target = extract_features(target_image, detector=detector, **layouts)
+    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    selection = None
+    extract_ms, control_ms = [], []
+    for _ in range(2):  # the first pass warms caches up and is not counted
+        extract_ms.clear()
+        control_ms.clear()
+        for image in images:
+            t0 = time.perf_counter()
+            features = extract_features(image, detector=detector, **layouts)
+            t1 = time.perf_counter()
+            H = features.object_homography
+            if selection is None:
+                selection = select_task(
+                    H,
+                    target.object_homography,
+                    footprint,
+                    gains=gains,
+                    mu=pushing_mu(scenario),
+                    delta_gamma=math.radians(k.delta_gamma_deg),
+                    margin=math.radians(k.direction_margin_deg),
+                    directions=k.directions,
+                    pusher_radius=scenario.pushers.radius,
+                )
+            geometry = servo_geometry(H, target.object_homography, selection)
+            arms = selection.lever_arms
+            command = servo_command(
+                geometry.state,
+                gains,
+                r_left=arms.left / k.speed_scale,
+                r_right=arms.right / k.speed_scale,
+                r_left_x=arms.left_x / k.speed_scale,
+                r_right_x=arms.right_x / k.speed_scale,
+                max_speed=k.max_speed / k.speed_scale,
+                terminal_radius=k.terminal_radius_px,
+            )
+            H_inv = invert_homography(H)
+            alphas = []
+            for pusher in features.pushers:
+                position = apply_homography(H_inv, pusher.position)
+                heading = unmap_direction(H, position, pusher.heading)
+                alphas.append(heading_error(position, heading, position + selection.y_O))
+            unicycle_commands(
+                command.v,
+                command.omega,
+                r_left_x=arms.left_x / k.speed_scale,
+                r_right_x=arms.right_x / k.speed_scale,
+                alpha_left=alphas[0],
+                alpha_right=alphas[1],
+                k_omega=k.k_omega,
+            )
+            t2 = time.perf_counter()
+            extract_ms.append(1e3 * (t1 - t0))
+            control_ms.append(1e3 * (t2 - t1))
+    total = np.add(extract_ms, control_ms)
+    return {
+        "resolution": f"{width} x {height}",
+        "extract_median": float(np.median(extract_ms)),
+        "extract_p95": float(np.percentile(extract_ms, 95)),
+        "control_median": float(np.median(control_ms)),
+        "control_p95": float(np.percentile(control_ms, 95)),
+        "total_median": float(np.median(total)),
+        "total_p95": float(np.percentile(total, 95)),
+    }
+
+
+_RUN_CHILD = """
+import json, resource, sys
+from pushviz_drake.diagram import run_scenario
+from pushviz_drake.scenario import load_scenario
+s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]
+r = run_scenario(s)
+m = r.metrics
+print(json.dumps(dict(sim=m["sim_time_s"], wall=m["wall_time_s"], success=m["success"],
+                      peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)))
+"""
+
+
+def run_timing(mode: str) -> dict:
+    """A full Fig. 12 run in a fresh process: simulated and wall time, peak RSS."""
+    out = subprocess.run(
+        [sys.executable, "-c", _RUN_CHILD, str(SCENARIO), mode],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    data = json.loads(out.strip().splitlines()[-1])
+    data["rtf"] = data["sim"] / data["wall"]
+    data["mode"] = mode
+    return data
+
+
+def _machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import pydrake
+
+    version = getattr(pydrake, "__version__", "?")
+    return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, drake {version}"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=40, help="rendered frames per resolution")
+    parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
+    args = parser.parse_args(argv)
+
+    rows = []
+    for width, height in ((640, 480), (1280, 960)):
+        print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
+        rows.append(frame_timings(width, height, args.frames))
+    runs = []
+    for mode in ("rendered", "projected"):
+        print(f"running the Fig. 12 scenario in {mode} mode ...", file=sys.stderr)
+        runs.append(run_timing(mode))
+
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Measured by `python tools/benchmark.py` on {time.strftime('%Y-%m-%d')}: {_machine()}.",
+        "Regenerate with the same command; compare numbers from one run only.",
+        "",
+        "## Per frame: feature extraction + control (ms)",
+        "",
+        f"{args.frames} rendered frames of the Fig. 12 scene along the start-target path.",
+        "",
+        "| resolution | extraction median | extraction p95 | control median | control p95 "
+        "| total median | total p95 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['resolution']} | {r['extract_median']:.1f} | {r['extract_p95']:.1f} "
+            f"| {r['control_median']:.2f} | {r['control_p95']:.2f} "
+            f"| {r['total_median']:.1f} | {r['total_p95']:.1f} |"
+        )
+    lines += [
+        "",
+        "Target: features + control under 10 ms per 1280 x 960 frame.",
+        "",
+        "## Full runs (examples/khepera_fig12.yaml, each in a fresh process)",
+        "",
+        "| mode | simulated (s) | wall (s) | real-time factor | peak memory (MB) | parked |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in runs:
+        lines.append(
+            f"| {r['mode']} | {r['sim']:.1f} | {r['wall']:.1f} | {r['rtf']:.2f} "
+            f"| {r['peak_mb']:.0f} | {'yes' if r['success'] else 'no'} |"
+        )
+    lines += ["", "Target: rendered runs faster than real time (factor > 1).", ""]
+    text = "\n".join(lines)
+    print(text)
+    args.out.write_text(text)
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
