@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,8 @@ def test_example_scenarios_load(path):
 @pytest.mark.timeout(300)
 def test_run_writes_json_and_plot(tmp_path):
     text = (EXAMPLES / "khepera_fig12.yaml").read_text()
-    text = text.replace("mode: rendered", "mode: projected").replace("duration: 120", "duration: 3")
+    text = text.replace("mode: rendered", "mode: projected")
+    text = re.sub(r"(?m)^duration: .*$", "duration: 3", text)
     scenario = tmp_path / "short.yaml"
     scenario.write_text(text)
     out_json, out_png = tmp_path / "r.json", tmp_path / "f.png"
