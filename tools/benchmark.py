@@ -52,30 +52,75 @@ def _frames(width: int, height: int, count: int):
 
 
 def frame_timings(width: int, height: int, count: int) -> dict:
-    """Median and p95 (ms) of feature extraction and of control per frame."""
+    """Median and p95 (ms) of feature extraction and of control per frame.
+
+    Control is the controller side's own systems evaluated on each frame's features: the
+    VisualServoController's ``servo`` output and the KheperaPusherAdapter's commands, with
+    the adapter pushing.
+    """
     from pydrake.systems.framework import DiagramBuilder
 
-    from pushviz_drake.core.control_law import Gains, servo_command
-    from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
-    from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
-    from pushviz_drake.core.selection import select_task, servo_geometry
+    from pushviz_drake.core.approach import Phase
+    from pushviz_drake.core.control_law import Gains
+    from pushviz_drake.core.selection import select_task
     from pushviz_drake.diagram import pushing_mu
     from pushviz_drake.perception.extract import MarkerDetector, extract_features
     from pushviz_drake.scene.builder import add_push_scene
+    from pushviz_drake.systems.controller import SelectionStatus, VisualServoController
+    from pushviz_drake.systems.khepera import KheperaPusherAdapter
 
     scenario, images, target_image = _frames(width, height, count)
-    k = scenario.controller
+    k, p = scenario.controller, scenario.pushers
     scene = add_push_scene(DiagramBuilder(), scenario, camera=False)
-    footprint = scene.footprint
     layouts = dict(
         object_layout=scene.object_layout,
-        footprint=footprint,
+        footprint=scene.footprint,
         pusher_layouts=scene.pusher_layouts,
     )
     detector = MarkerDetector()
     target = extract_features(target_image, detector=detector, **layouts)
     gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
-    selection = None
+    first = extract_features(images[0], detector=detector, **layouts)
+    selection = select_task(
+        first.object_homography,
+        target.object_homography,
+        scene.footprint,
+        gains=gains,
+        mu=pushing_mu(scenario),
+        delta_gamma=math.radians(k.delta_gamma_deg),
+        margin=math.radians(k.direction_margin_deg),
+        directions=k.directions,
+        pusher_radius=p.radius,
+    )
+    status = SelectionStatus(selection=selection, message="selected", count=1)
+    period = 1.0 / scenario.camera.rate_hz
+    controller = VisualServoController(
+        period=period,
+        target_features=target,
+        gains=gains,
+        speed_scale=k.speed_scale,
+        max_speed=k.max_speed,
+        rho_tolerance=k.rho_tolerance_px,
+        phi_tolerance=math.radians(k.phi_tolerance_deg),
+        terminal_radius=k.terminal_radius_px,
+    )
+    adapter = KheperaPusherAdapter(
+        period=period,
+        radius=p.radius,
+        wheel_radius=p.wheel_radius,
+        axle_length=p.axle_length,
+        k_omega=k.k_omega,
+        speed_scale=k.speed_scale,
+        max_speed=k.max_speed,
+        approach_speed=k.approach_speed,
+        standoff=k.approach_standoff,
+        footprint=scene.footprint,
+    )
+    c_ctx, a_ctx = controller.CreateDefaultContext(), adapter.CreateDefaultContext()
+    controller.GetInputPort("selection").FixValue(c_ctx, status)
+    adapter.GetInputPort("selection").FixValue(a_ctx, status)
+    a_ctx.get_mutable_discrete_state(0).SetAtIndex(0, float(Phase.PUSH))
+    a_ctx.get_mutable_discrete_state(0).SetAtIndex(1, 0.0)
     extract_ms, control_ms = [], []
     for _ in range(2):  # the first pass warms caches up and is not counted
         extract_ms.clear()
@@ -84,46 +129,11 @@ def frame_timings(width: int, height: int, count: int) -> dict:
             t0 = time.perf_counter()
             features = extract_features(image, detector=detector, **layouts)
             t1 = time.perf_counter()
-            H = features.object_homography
-            if selection is None:
-                selection = select_task(
-                    H,
-                    target.object_homography,
-                    footprint,
-                    gains=gains,
-                    mu=pushing_mu(scenario),
-                    delta_gamma=math.radians(k.delta_gamma_deg),
-                    margin=math.radians(k.direction_margin_deg),
-                    directions=k.directions,
-                    pusher_radius=scenario.pushers.radius,
-                )
-            geometry = servo_geometry(H, target.object_homography, selection)
-            arms = selection.lever_arms
-            command = servo_command(
-                geometry.state,
-                gains,
-                r_left=arms.left / k.speed_scale,
-                r_right=arms.right / k.speed_scale,
-                r_left_x=arms.left_x / k.speed_scale,
-                r_right_x=arms.right_x / k.speed_scale,
-                max_speed=k.max_speed / k.speed_scale,
-                terminal_radius=k.terminal_radius_px,
-            )
-            H_inv = invert_homography(H)
-            alphas = []
-            for pusher in features.pushers:
-                position = apply_homography(H_inv, pusher.position)
-                heading = unmap_direction(H, position, pusher.heading)
-                alphas.append(heading_error(position, heading, position + selection.y_O))
-            unicycle_commands(
-                command.v,
-                command.omega,
-                r_left_x=arms.left_x / k.speed_scale,
-                r_right_x=arms.right_x / k.speed_scale,
-                alpha_left=alphas[0],
-                alpha_right=alphas[1],
-                k_omega=k.k_omega,
-            )
+            controller.GetInputPort("features").FixValue(c_ctx, features)
+            servo = controller.GetOutputPort("servo").Eval(c_ctx)
+            adapter.GetInputPort("features").FixValue(a_ctx, features)
+            adapter.GetInputPort("servo").FixValue(a_ctx, servo)
+            adapter.GetOutputPort("pusher_commands").Eval(a_ctx)
             t2 = time.perf_counter()
             extract_ms.append(1e3 * (t1 - t0))
             control_ms.append(1e3 * (t2 - t1))
@@ -174,9 +184,9 @@ def _machine() -> str:
                 break
     except OSError:
         pass
-    import pydrake
+    from importlib.metadata import version as package_version
 
-    version = getattr(pydrake, "__version__", "?")
+    version = package_version("drake")
     return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, drake {version}"
 
 

@@ -268,18 +268,11 @@ class ServoGeometry:
     #: direction y there.
     centre: np.ndarray
     y_bar: np.ndarray
-    #: Images of the pushing points.
-    P_L: np.ndarray
-    P_R: np.ndarray
 
 
 def servo_geometry(H: np.ndarray, H_target: np.ndarray, selection: Selection) -> ServoGeometry:
-    """Image state (6) for the selected direction and reference point, and the points' images."""
+    """Image state (6) for the selected direction and reference point."""
     state, y_bar, _ = image_state_for(H, H_target, selection.y_O, selection.reference)
     return ServoGeometry(
-        state=state,
-        centre=apply_homography(H, selection.reference),
-        y_bar=y_bar,
-        P_L=apply_homography(H, selection.push.P_L),
-        P_R=apply_homography(H, selection.push.P_R),
+        state=state, centre=apply_homography(H, selection.reference), y_bar=y_bar
     )
