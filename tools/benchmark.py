@@ -196,14 +196,17 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
     args = parser.parse_args(argv)
 
-    rows = []
-    for width, height in ((640, 480), (1280, 960)):
-        print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
-        rows.append(frame_timings(width, height, args.frames))
+    # The full runs first: a child's peak-memory figure starts from this process's size at
+    # the fork (Linux keeps the high-water mark across exec), and it is small before the
+    # frame timings load pydrake and the rendered frames.
     runs = []
     for mode in ("rendered", "projected"):
         print(f"running the Fig. 12 scenario in {mode} mode ...", file=sys.stderr)
         runs.append(run_timing(mode))
+    rows = []
+    for width, height in ((640, 480), (1280, 960)):
+        print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
+        rows.append(frame_timings(width, height, args.frames))
 
     lines = [
         "# Benchmarks",
