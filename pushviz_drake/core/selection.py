@@ -99,26 +99,20 @@ def image_state_for(
     return image_state(G, G_star, y_bar, y_bar_star), y_bar, y_bar_star
 
 
-def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """Inward unit normal of the CCW convex polygon's edge nearest to ``point``."""
-    best, normal = np.inf, None
-    n = len(polygon)
-    for i in range(n):
-        a, b = polygon[i], polygon[(i + 1) % n]
-        edge = b - a
-        t = np.clip((point - a) @ edge / (edge @ edge), 0.0, 1.0)
-        d = float(np.linalg.norm(a + t * edge - point))
-        if d < best:
-            best = d
-            normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
-    return normal
-
-
 def face_normals(polygon: np.ndarray) -> np.ndarray:
-    """(n, 2) inward unit normals of the edges of a CCW convex polygon."""
+    """(n, 2) inward unit normals of the edges of a CCW convex polygon (edge i: i -> i+1)."""
     edges = np.roll(polygon, -1, axis=0) - polygon
     normals = np.column_stack([-edges[:, 1], edges[:, 0]])
     return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+
+
+def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Inward unit normal of the CCW convex polygon's edge nearest to ``point``."""
+    a = np.asarray(polygon, dtype=float)
+    edges = np.roll(a, -1, axis=0) - a
+    t = np.clip(np.einsum("ij,ij->i", point - a, edges) / np.einsum("ij,ij->i", edges, edges), 0, 1)
+    distances = np.linalg.norm(a + t[:, None] * edges - point, axis=1)
+    return face_normals(a)[int(np.argmin(distances))]
 
 
 def select_task(
@@ -139,9 +133,10 @@ def select_task(
     (:func:`select_alpha`), iterated so that phi_bar is evaluated for the chosen direction
     (phi_bar depends slightly on the direction under perspective). A box only admits motion
     directions within atan(mu) of a face normal (elsewhere (59) has no region); when the
-    optimum is not pushable, the pushable direction with the smallest Lyapunov value (54) among
-    those meeting (42) is taken (a search over ``DIRECTION_GRID`` directions), or, when none
-    meets (42), the one violating it least.
+    optimum is not pushable, the pushable direction with the smallest Lyapunov value (54)
+    (without its rho_bar term, which (53) does not vary) among those meeting (42) is taken (a
+    search over ``DIRECTION_GRID`` directions), or, when none meets (42), the one violating it
+    least.
 
     ``directions="face_normal"``: the same choice, made among the inward normals of the
     footprint's edges only. This is Sec. 6.1's condition for pushers that can only push
@@ -184,7 +179,6 @@ def select_task(
         state, _, _ = image_state_for(H, H_target, y_O)
         choice = select_alpha(state.phi_bar, margin=margin, **k)
         y_O = unmap_direction(H, _ORIGIN, direction_from_alpha(G, G_star, choice.alpha_bar))
-    state, _, _ = image_state_for(H, H_target, y_O)
     searched = directions == "face_normal"
     if not searched:
         try:
