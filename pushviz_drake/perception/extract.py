@@ -77,9 +77,7 @@ class MarkerDetector:
     The default ``"edges"`` runs ArUco's ``CORNER_REFINE_CONTOUR`` (robust starting corners)
     and then :func:`refine_marker_edges`, which fits a straight line to each of the marker's
     four outer edges and intersects them. ``refinement_window`` is ``cornerSubPix``'s half
-    window (px) for ``"subpix"`` (OpenCV caps it further at 0.3 module). With ``"edges"``,
-    images at least ``half_resolution_above`` px wide (0: never) are searched for markers at
-    half resolution before the full-resolution edge fit (see ``_detect_quads``).
+    window (px) for ``"subpix"`` (OpenCV caps it further at 0.3 module).
 
     Measured corner errors, RMS / max (px), 1280 x 960:
 
@@ -103,7 +101,6 @@ class MarkerDetector:
         refinement_window: int = 3,
         refinement_max_iterations: int = 50,
         refinement_min_accuracy: float = 0.01,
-        half_resolution_above: int = 1000,
     ) -> None:
         if refinement not in REFINEMENT_METHODS:
             raise ValueError(f"refinement must be one of {sorted(REFINEMENT_METHODS)}")
@@ -115,25 +112,6 @@ class MarkerDetector:
         self._dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary))
         self._detector = cv2.aruco.ArucoDetector(self._dictionary, params)
         self._edges = refinement == "edges"
-        self._half_above = int(half_resolution_above)
-
-    def _detect_quads(self, grey: np.ndarray):
-        """ArUco on ``grey``, or with edge refinement on wide images at half resolution.
-
-        The edge refinement re-measures every corner on the full image, so the coarse corners
-        may come from a 2x area-downsampled copy (a half-resolution pixel centre (u, v) is the
-        full-resolution point (2u + 0.5, 2v + 0.5)). Measured on the 1280 x 960 Fig. 12
-        frames: refined corners within 0.01 px of a full-resolution detection, ArUco 1.2 ms
-        instead of 3.6 ms.
-        """
-        if self._edges and 0 < self._half_above <= grey.shape[1]:
-            half = cv2.resize(
-                grey, (grey.shape[1] // 2, grey.shape[0] // 2), interpolation=cv2.INTER_AREA
-            )
-            corners, ids, _ = self._detector.detectMarkers(half)
-            return [2.0 * np.asarray(c, dtype=float) + 0.5 for c in corners], ids
-        corners, ids, _ = self._detector.detectMarkers(grey)
-        return corners, ids
 
     def detect(self, rgb: np.ndarray) -> dict[int, np.ndarray]:
         """Marker id -> (4, 2) pixel corners (u, v), OpenCV order, of one image.
@@ -144,7 +122,7 @@ class MarkerDetector:
         markers gives an empty dict.
         """
         grey = _to_grey(rgb)
-        corners, ids = self._detect_quads(grey)
+        corners, ids, _ = self._detector.detectMarkers(grey)
         found: dict[int, np.ndarray] = {}
         if ids is None:
             return found
