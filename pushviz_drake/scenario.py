@@ -197,8 +197,7 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path))
     except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
-        message = " ".join(str(e).split())
-        raise ScenarioError(f"{path}: {message}") from None
+        raise ScenarioError(f"{path}: {_schema_message(e)}") from None
     if scenario.object.target_image:
         image = Path(scenario.object.target_image)
         if not image.is_absolute():
@@ -212,9 +211,19 @@ def load_scenario_text(text: str) -> Scenario:
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:
-        raise ScenarioError(" ".join(str(e).split())) from None
+        raise ScenarioError(_schema_message(e)) from None
     validate_scenario(scenario)
     return scenario
+
+
+def _schema_message(error: Exception) -> str:
+    """One line from a yaml_load_typed failure (some carry no text, e.g. a section given as a
+    scalar such as ``object: ""``)."""
+    message = " ".join(str(error).split())
+    return message or (
+        f"does not match the scenario schema ({type(error).__name__}; a section such as "
+        "object or camera given as a plain value?)"
+    )
 
 
 def _require(condition: bool, name: str, problem: str) -> None:
