@@ -280,6 +280,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             stall_decrease=k.stall_decrease,
             max_reselections=k.max_reselections,
             aim_ahead=k.aim_ahead,
+            lost_timeout=k.lost_timeout,
         )
     )
     features = source.GetOutputPort("features")

@@ -150,6 +150,8 @@ class ControllerConfig:
     #: the direction and points are chosen again from the current image, and the approach
     #: restarts, at most max_reselections times (0: stop at the first stall).
     stall_window: float = 4.0
+    #: Seconds the object or a robot may stay unseen before the robots are halted (STOPPED).
+    lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
 
@@ -264,7 +266,7 @@ def validate_scenario(s: Scenario) -> None:
     k = s.controller
     for name in ("k_rho", "k_alpha", "k_phi", "k_omega", "speed_scale", "max_speed",
                  "approach_speed", "approach_standoff", "rho_tolerance_px",
-                 "phi_tolerance_deg", "stall_window"):
+                 "phi_tolerance_deg", "stall_window", "lost_timeout"):
         _require(getattr(k, name) > 0, f"controller.{name}", "must be positive")
     _require(0 <= k.direction_margin_deg < 45, "controller.direction_margin_deg",
              "must be in [0, 45)")

@@ -45,8 +45,8 @@ KHEPERA_TELEMETRY = (
 )
 # Discrete state layout: phase, pusher index taking P_L (-1: not assigned), number of the
 # selection being executed (0: none yet), start time and Lyapunov value of the stall window
-# (nan: no window open).
-_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V = range(5)
+# (nan: no window open), last time the object and both robots were seen (nan: never).
+_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN = range(6)
 
 
 def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
@@ -86,7 +86,9 @@ class KheperaPusherAdapter(LeafSystem):
     :mod:`pushviz_drake.core.stall`) sends the pushers to RETREAT and asks for a new selection;
     once they are clear of the object and the new selection is there, the approach starts
     again (TRAVEL). After ``max_reselections`` re-selections a further stall ends in STOPPED
-    (robots halted). The approach is planned in the
+    (robots halted), and so does losing sight of the object or of a robot for more than
+    ``lost_timeout`` seconds (a robot whose marker is not seen gets no command meanwhile).
+    The approach is planned in the
     object frame, reached through the measured object homography (pusher markers and the
     object's top face share one plane). Which pusher takes which pushing point is decided at
     the start by the shorter total distance.
@@ -124,6 +126,7 @@ class KheperaPusherAdapter(LeafSystem):
         stall_decrease: float = 0.05,
         max_reselections: int = 3,
         aim_ahead: float = 5.0,
+        lost_timeout: float = 5.0,
     ):
         super().__init__()
         self._radius = float(radius)
@@ -139,6 +142,7 @@ class KheperaPusherAdapter(LeafSystem):
         self._stall_decrease = float(stall_decrease)
         self._max_reselections = int(max_reselections)
         self._aim_ahead = float(aim_ahead)
+        self._lost_timeout = float(lost_timeout)
         self._obstacle = inflate_polygon(np.asarray(footprint, float), self._radius + clearance)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
@@ -150,7 +154,7 @@ class KheperaPusherAdapter(LeafSystem):
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
         self._mode = self.DeclareDiscreteState(
-            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan])
+            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan])
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -317,7 +321,19 @@ class KheperaPusherAdapter(LeafSystem):
         status = self._selection.Eval(context)
         selection = status.selection
         features = self._features.Eval(context)
-        if selection is None or not features.valid or phase in (Phase.DONE, Phase.STOPPED):
+        if phase in (Phase.DONE, Phase.STOPPED):
+            return
+        now = context.get_time()
+        if features.valid and all(p.valid for p in features.pushers):
+            mode[_SEEN] = now
+        elif now - (0.0 if np.isnan(mode[_SEEN]) else mode[_SEEN]) > self._lost_timeout:
+            # Out of sight too long (the object or a robot left the image, or is hidden):
+            # halt rather than act on stale or missing features.
+            mode[_PHASE] = float(Phase.STOPPED)
+            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
+            return
+        if selection is None or not features.valid:
+            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
             return
         arrived = all(self._commands.Eval(context).arrived)  # this frame's commands
         if count == 0:
@@ -329,7 +345,11 @@ class KheperaPusherAdapter(LeafSystem):
             if arrived and status.count > count:
                 phase, role, count = Phase.TRAVEL, -1, status.count
         elif phase == Phase.PUSH:
-            window = None if np.isnan(mode[_WINDOW_T]) else StallWindow(*mode[_WINDOW_T:])
+            window = (
+                None
+                if np.isnan(mode[_WINDOW_T])
+                else StallWindow(mode[_WINDOW_T], mode[_WINDOW_V])
+            )
             window, stalled = stall_step(
                 window,
                 context.get_time(),
@@ -341,7 +361,7 @@ class KheperaPusherAdapter(LeafSystem):
             if stalled:
                 reselections = status.count - 1
                 phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
-                mode[_WINDOW_T:] = np.nan
+                mode[_WINDOW_T : _WINDOW_V + 1] = np.nan
         elif arrived:  # TRAVEL, ALIGN, CONTACT
             phase = Phase(int(phase) + 1)
         if role < 0 and phase != Phase.RETREAT:

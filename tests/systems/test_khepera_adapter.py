@@ -1,0 +1,93 @@
+"""The Khepera adapter on its own, with hand-made inputs: halting when a robot is unseen."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.kinematic_loop import pose_matrix
+from pushviz_drake.core.selection import select_task
+from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
+from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+from pushviz_drake.systems.khepera import KheperaPusherAdapter
+
+BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
+LOST_TIMEOUT = 2.0
+
+
+def _adapter():
+    return KheperaPusherAdapter(
+        period=0.1,
+        radius=0.065,
+        wheel_radius=0.02,
+        axle_length=0.105,
+        k_omega=2.0,
+        speed_scale=0.001,
+        max_speed=0.1,
+        approach_speed=0.1,
+        standoff=0.12,
+        footprint=BOX,
+        lost_timeout=LOST_TIMEOUT,
+    )
+
+
+def _inputs(second_robot_seen: bool):
+    H = SCALE @ pose_matrix((-0.5, 0.0, 0.0))
+    H_target = SCALE @ pose_matrix((0.4, 0.0, 0.0))
+    selection = select_task(
+        H,
+        H_target,
+        BOX,
+        gains=Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4),
+        mu=0.5,
+        delta_gamma=math.radians(10.0),
+        margin=math.radians(5.0),
+        directions="face_normal",
+        pusher_radius=0.065,
+    )
+    robots = (
+        PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, 0.3), heading=(1.0, 0.0)),
+        PusherFeatures(
+            valid=second_robot_seen, position=SCALE[:2, :2] @ (-1.2, -0.3), heading=(1.0, 0.0)
+        ),
+    )
+    features = ImageFeatures(valid=True, object_homography=H, pushers=robots)
+    return features, SelectionStatus(selection=selection, message="selected", count=1)
+
+
+def _run(second_robot_seen: bool, seconds: float):
+    adapter = _adapter()
+    simulator = Simulator(adapter)
+    context = simulator.get_mutable_context()
+    features, status = _inputs(second_robot_seen)
+    adapter.GetInputPort("features").FixValue(context, features)
+    adapter.GetInputPort("selection").FixValue(context, status)
+    adapter.GetInputPort("servo").FixValue(context, ServoOutput())
+    simulator.AdvanceTo(seconds)
+    phase = Phase(int(context.get_discrete_state(0).GetAtIndex(0)))
+    return phase, adapter.GetOutputPort("pusher_commands").Eval(context)
+
+
+def test_a_robot_seen_throughout_keeps_travelling():
+    phase, commands = _run(second_robot_seen=True, seconds=LOST_TIMEOUT + 1.0)
+    assert phase == Phase.TRAVEL
+    assert max(commands.v) > 0.0
+
+
+@pytest.mark.parametrize("seconds", [LOST_TIMEOUT - 0.5])
+def test_a_robot_unseen_for_less_than_the_timeout_waits_uncommanded(seconds):
+    phase, commands = _run(second_robot_seen=False, seconds=seconds)
+    assert phase == Phase.TRAVEL
+    assert commands.v[1] == 0.0 and commands.omega[1] == 0.0
+
+
+def test_a_robot_unseen_for_longer_than_the_timeout_halts_both():
+    phase, commands = _run(second_robot_seen=False, seconds=LOST_TIMEOUT + 0.5)
+    assert phase == Phase.STOPPED
+    assert commands.v == (0.0, 0.0) and commands.omega == (0.0, 0.0)
