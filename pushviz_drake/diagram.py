@@ -191,6 +191,56 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
             raise ScenarioError(f"pushers.{name}: overlaps the object at its initial pose")
 
 
+def controller_side(
+    scenario: Scenario, *, target: ImageFeatures, footprint: np.ndarray
+) -> tuple[DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter]:
+    """The scenario's selector, servo and Khepera adapter, configured from its controller
+    and pusher settings (unconnected). ``target``: the target image's features;
+    ``footprint``: the object's footprint in its own frame (m)."""
+    k, p = scenario.controller, scenario.pushers
+    period = 1.0 / scenario.camera.rate_hz
+    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    selector = DirectionAndPointSelector(
+        period=period,
+        target_features=target,
+        footprint=footprint,
+        gains=gains,
+        mu=pushing_mu(scenario),
+        delta_gamma=math.radians(k.delta_gamma_deg),
+        margin=math.radians(k.direction_margin_deg),
+        directions=k.directions,
+        pusher_radius=p.radius,
+    )
+    servo = VisualServoController(
+        period=period,
+        target_features=target,
+        gains=gains,
+        speed_scale=k.speed_scale,
+        max_speed=k.max_speed,
+        rho_tolerance=k.rho_tolerance_px,
+        phi_tolerance=math.radians(k.phi_tolerance_deg),
+        terminal_radius=k.terminal_radius_px,
+    )
+    adapter = KheperaPusherAdapter(
+        period=period,
+        radius=p.radius,
+        wheel_radius=p.wheel_radius,
+        axle_length=p.axle_length,
+        k_omega=k.k_omega,
+        speed_scale=k.speed_scale,
+        max_speed=k.max_speed,
+        approach_speed=k.approach_speed,
+        standoff=k.approach_standoff,
+        footprint=footprint,
+        stall_window=k.stall_window,
+        stall_decrease=k.stall_decrease,
+        max_reselections=k.max_reselections,
+        aim_ahead=k.aim_ahead,
+        lost_timeout=k.lost_timeout,
+    )
+    return selector, servo, adapter
+
+
 def _segment_distance(point, a, b) -> float:
     edge = b - a
     t = float(np.clip((point - a) @ edge / (edge @ edge), 0.0, 1.0))
@@ -236,52 +286,9 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         builder.Connect(plant.get_body_poses_output_port(), source.GetInputPort("body_poses"))
     source.set_name("feature_source")
 
-    k = scenario.controller
-    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
-    selector = builder.AddSystem(
-        DirectionAndPointSelector(
-            period=period,
-            target_features=target,
-            footprint=scene.footprint,
-            gains=gains,
-            mu=pushing_mu(scenario),
-            delta_gamma=math.radians(k.delta_gamma_deg),
-            margin=math.radians(k.direction_margin_deg),
-            directions=k.directions,
-            pusher_radius=scenario.pushers.radius,
-        )
-    )
-    controller = builder.AddSystem(
-        VisualServoController(
-            period=period,
-            target_features=target,
-            gains=gains,
-            speed_scale=k.speed_scale,
-            max_speed=k.max_speed,
-            rho_tolerance=k.rho_tolerance_px,
-            phi_tolerance=math.radians(k.phi_tolerance_deg),
-            terminal_radius=k.terminal_radius_px,
-        )
-    )
-    p = scenario.pushers
-    adapter = builder.AddSystem(
-        KheperaPusherAdapter(
-            period=period,
-            radius=p.radius,
-            wheel_radius=p.wheel_radius,
-            axle_length=p.axle_length,
-            k_omega=k.k_omega,
-            speed_scale=k.speed_scale,
-            max_speed=k.max_speed,
-            approach_speed=k.approach_speed,
-            standoff=k.approach_standoff,
-            footprint=scene.footprint,
-            stall_window=k.stall_window,
-            stall_decrease=k.stall_decrease,
-            max_reselections=k.max_reselections,
-            aim_ahead=k.aim_ahead,
-            lost_timeout=k.lost_timeout,
-        )
+    selector, controller, adapter = (
+        builder.AddSystem(system)
+        for system in controller_side(scenario, target=target, footprint=scene.footprint)
     )
     features = source.GetOutputPort("features")
     builder.Connect(features, selector.GetInputPort("features"))

@@ -63,14 +63,13 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     from pushviz_drake.core.approach import Phase
     from pushviz_drake.core.control_law import Gains
     from pushviz_drake.core.selection import select_task
-    from pushviz_drake.diagram import pushing_mu
+    from pushviz_drake.diagram import controller_side, pushing_mu
     from pushviz_drake.perception.extract import MarkerDetector, extract_features
     from pushviz_drake.scene.builder import add_push_scene
-    from pushviz_drake.systems.controller import SelectionStatus, VisualServoController
-    from pushviz_drake.systems.khepera import KheperaPusherAdapter
+    from pushviz_drake.systems.controller import SelectionStatus
 
     scenario, images, target_image = _frames(width, height, count)
-    k, p = scenario.controller, scenario.pushers
+    k = scenario.controller
     scene = add_push_scene(DiagramBuilder(), scenario, camera=False)
     layouts = dict(
         object_layout=scene.object_layout,
@@ -90,32 +89,10 @@ def frame_timings(width: int, height: int, count: int) -> dict:
         delta_gamma=math.radians(k.delta_gamma_deg),
         margin=math.radians(k.direction_margin_deg),
         directions=k.directions,
-        pusher_radius=p.radius,
+        pusher_radius=scenario.pushers.radius,
     )
     status = SelectionStatus(selection=selection, message="selected", count=1)
-    period = 1.0 / scenario.camera.rate_hz
-    controller = VisualServoController(
-        period=period,
-        target_features=target,
-        gains=gains,
-        speed_scale=k.speed_scale,
-        max_speed=k.max_speed,
-        rho_tolerance=k.rho_tolerance_px,
-        phi_tolerance=math.radians(k.phi_tolerance_deg),
-        terminal_radius=k.terminal_radius_px,
-    )
-    adapter = KheperaPusherAdapter(
-        period=period,
-        radius=p.radius,
-        wheel_radius=p.wheel_radius,
-        axle_length=p.axle_length,
-        k_omega=k.k_omega,
-        speed_scale=k.speed_scale,
-        max_speed=k.max_speed,
-        approach_speed=k.approach_speed,
-        standoff=k.approach_standoff,
-        footprint=scene.footprint,
-    )
+    _, controller, adapter = controller_side(scenario, target=target, footprint=scene.footprint)
     c_ctx, a_ctx = controller.CreateDefaultContext(), adapter.CreateDefaultContext()
     controller.GetInputPort("selection").FixValue(c_ctx, status)
     adapter.GetInputPort("selection").FixValue(a_ctx, status)
