@@ -158,7 +158,7 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     The object (initial and target pose) and each robot's start must be fully in the camera's
     image, and no robot may start overlapping the object (with 1 cm to spare).
     """
-    from pushviz_drake.core.approach import point_in_polygon  # noqa: PLC0415
+    from pushviz_drake.core.approach import edge_distances, point_in_polygon  # noqa: PLC0415
     from pushviz_drake.core.kinematic_loop import pose_matrix  # noqa: PLC0415
 
     camera = pinhole_camera(scenario)
@@ -185,8 +185,7 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
         start = getattr(p, name)
         require_in_view(f"pushers.{name}", ring + (start.x, start.y), p.height)
         local = (X_OW @ np.array([start.x, start.y, 1.0]))[:2]
-        edges = [(footprint[i], footprint[(i + 1) % len(footprint)]) for i in range(len(footprint))]
-        gap = min(_segment_distance(local, a, b) for a, b in edges)
+        gap = float(edge_distances(footprint, local).min())
         if point_in_polygon(local, footprint) or gap < p.radius + 0.01:
             raise ScenarioError(f"pushers.{name}: overlaps the object at its initial pose")
 
@@ -239,12 +238,6 @@ def controller_side(
         lost_timeout=k.lost_timeout,
     )
     return selector, servo, adapter
-
-
-def _segment_distance(point, a, b) -> float:
-    edge = b - a
-    t = float(np.clip((point - a) @ edge / (edge @ edge), 0.0, 1.0))
-    return float(np.linalg.norm(a + t * edge - point))
 
 
 def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:

@@ -118,6 +118,15 @@ def segment_hits_polygon(a: np.ndarray, b: np.ndarray, polygon: np.ndarray) -> b
     return True
 
 
+def edge_distances(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """(n,) distances from ``point`` to the polygon's edges (edge i: vertex i -> i+1)."""
+    a = np.asarray(polygon, dtype=float)
+    point = np.asarray(point, dtype=float)
+    edges = np.roll(a, -1, axis=0) - a
+    t = np.einsum("ij,ij->i", point - a, edges) / np.einsum("ij,ij->i", edges, edges)
+    return np.linalg.norm(a + np.clip(t, 0.0, 1.0)[:, None] * edges - point, axis=1)
+
+
 def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
     """True when ``point`` is strictly inside the convex CCW polygon."""
     n = len(polygon)

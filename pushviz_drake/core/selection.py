@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from pushviz_drake.core.angles import motion_frame_axes
+from pushviz_drake.core.approach import edge_distances
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.core.direction import direction_from_alpha, select_alpha
 from pushviz_drake.core.homography import apply_homography, map_direction, unmap_direction
@@ -108,11 +109,7 @@ def face_normals(polygon: np.ndarray) -> np.ndarray:
 
 def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
     """Inward unit normal of the CCW convex polygon's edge nearest to ``point``."""
-    a = np.asarray(polygon, dtype=float)
-    edges = np.roll(a, -1, axis=0) - a
-    t = np.clip(np.einsum("ij,ij->i", point - a, edges) / np.einsum("ij,ij->i", edges, edges), 0, 1)
-    distances = np.linalg.norm(a + t[:, None] * edges - point, axis=1)
-    return face_normals(a)[int(np.argmin(distances))]
+    return face_normals(polygon)[int(np.argmin(edge_distances(polygon, point)))]
 
 
 def select_task(

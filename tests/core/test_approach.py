@@ -7,6 +7,7 @@ import pytest
 
 from pushviz_drake.core.approach import (
     assign_pushers,
+    edge_distances,
     inflate_polygon,
     path_length,
     plan_path_around,
@@ -64,3 +65,10 @@ def test_retreat_backs_out_of_the_grown_object_and_then_stops():
     assert v == 0.1
     clear = np.array([-0.4 - RADIUS - 0.03 - 0.03, 0.1])
     assert retreat_command(clear, facing_the_object, OBSTACLE, max_speed=0.1) == (0.0, 0.0, True)
+
+
+def test_edge_distances_of_a_point_beside_and_beyond_the_box():
+    d = edge_distances(BOX, np.array([-0.5, 0.3]))
+    # Edges: bottom, right, top, left (CCW). The point is 0.1 left of and 0.1 above the box.
+    assert d == pytest.approx([np.hypot(0.1, 0.5), np.hypot(0.9, 0.1), 0.1414213562, 0.1414213562])
+    assert edge_distances(BOX, np.array([0.0, 0.0])) == pytest.approx([0.2, 0.4, 0.2, 0.4])
