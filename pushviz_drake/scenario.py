@@ -82,6 +82,44 @@ class PusherConfig:
 
 
 @dataclass
+class ArmConfig:
+    """The dual-arm pusher (``robots: dual_arm``): two 7-DOF arms with the KUKA LBR iiwa's
+    layout and limits on a torso at the table's edge, each ending in a vertical finger. See
+    :mod:`pushviz_drake.scene.dual_arm`. Positions in W (m)."""
+
+    #: Arm bases at (-mount_x, mount_y, mount_z) (left) and (+mount_x, mount_y, mount_z).
+    mount_x: float = 0.28
+    mount_y: float = -0.74
+    mount_z: float = 0.22
+    #: Home joint positions of the left arm (deg); the right arm mirrors them. The default
+    #: holds the tip 18 cm above the table, 48 cm in front of the base, finger down.
+    home_deg: list[float] = field(
+        default_factory=lambda: [104.5, 59.4, -30.7, 104.6, 55.2, 32.3, 127.2]
+    )
+    #: Flange to the centre of the finger's contact cylinder (m).
+    tool_length: float = 0.15
+    #: Contact cylinder at the finger's end: radius and length (m).
+    tip_radius: float = 0.02
+    tip_length: float = 0.05
+    #: Marker plate radius (m) and its centre's distance behind the finger axis (m).
+    marker_radius: float = 0.035
+    marker_offset: float = 0.065
+    #: Height of the tip (contact cylinder centre) while pushing; 0: half the object height.
+    contact_height: float = 0.0
+    #: Tip height while travelling over the table to the pushing points (m).
+    travel_height: float = 0.14
+    #: Tip speed caps (m/s): while pushing (the pushing-point speeds of (5) are scaled
+    #: together to respect it) and during the approach.
+    max_tip_speed: float = 0.05
+    approach_speed: float = 0.06
+    #: Tracking gain k_e of (65) (1/s: lateral tip error in m -> m/s). The paper's 0.003 is in
+    #: its own (unstated) units.
+    k_e: float = 1.0
+    #: Rate of the differential IK (Hz) between the camera frames.
+    ik_rate_hz: float = 100.0
+
+
+@dataclass
 class CameraConfig:
     """The fixed camera. Unknown to the controller."""
 
@@ -169,13 +207,15 @@ class Scenario:
     """One run. See the field classes for units and meaning."""
 
     name: str = "scenario"
-    #: "khepera" (two differential-drive bases).
+    #: "khepera" (two differential-drive bases) or "dual_arm" (two 7-DOF arms, ``arms``).
     robots: str = "khepera"
     #: "rendered" (RGB images + OpenCV) or "projected" (exact pinhole projection of the
     #: markers, no rendering).
     mode: str = "rendered"
     object: ObjectConfig = field(default_factory=ObjectConfig)
     pushers: PusherConfig = field(default_factory=PusherConfig)
+    #: Used with ``robots: dual_arm``.
+    arms: ArmConfig = field(default_factory=ArmConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     success: SuccessConfig = field(default_factory=SuccessConfig)
@@ -186,7 +226,7 @@ class Scenario:
     random_seed: int = 0
 
 
-ROBOTS = ("khepera",)
+ROBOTS = ("khepera", "dual_arm")
 MODES = ("rendered", "projected")
 SHAPES = ("box", "polygon")
 
@@ -255,6 +295,14 @@ def validate_scenario(s: Scenario) -> None:
     for name in ("radius", "height", "mass", "wheel_radius", "axle_length", "max_wheel_speed",
                  "max_force"):
         _require(getattr(p, name) > 0, f"pushers.{name}", "must be positive")
+    a = s.arms
+    for name in ("tool_length", "tip_radius", "tip_length", "marker_radius", "travel_height",
+                 "max_tip_speed", "approach_speed", "k_e", "ik_rate_hz"):
+        _require(getattr(a, name) > 0, f"arms.{name}", "must be positive")
+    _require(len(a.home_deg) == 7, "arms.home_deg", "needs 7 joint angles")
+    _require(a.contact_height >= 0, "arms.contact_height", "must be >= 0 (0: half the height)")
+    _require(a.marker_offset > a.marker_radius, "arms.marker_offset",
+             "must exceed arms.marker_radius (the plate must clear the finger)")
     c = s.camera
     _require(len(c.position) == 3, "camera.position", "needs [x, y, z]")
     _require(len(c.look_at) == 3, "camera.look_at", "needs [x, y, z]")

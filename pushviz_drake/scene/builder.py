@@ -51,6 +51,12 @@ class PushScene:
     footprint: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     object_layout: MarkerLayout | None = None
     pusher_layouts: tuple = ()
+    #: ``robots: dual_arm`` only: the arms' model instances (left, right), their home joint
+    #: positions (rad), and the height of the tools' marker plates above the tool frames
+    #: (the pushers' bodies are then the tools). None for the Khepera pushers.
+    arm_instances: tuple = ()
+    arm_homes: tuple = ()
+    pusher_marker_height: float | None = None
 
 
 def add_push_scene(builder, scenario: Scenario, *, camera: bool = True,
@@ -69,6 +75,10 @@ def add_push_scene(builder, scenario: Scenario, *, camera: bool = True,
         friction_table=scenario.object.friction_table,
         friction_pusher=scenario.object.friction_pusher,
     )
+    if scenario.robots == "dual_arm":
+        return _add_dual_arm_scene(
+            builder, scenario, plant, scene_graph, mu, camera=camera, arms=pushers
+        )
     table = add_table(plant, friction=mu.table)
     obj = add_object(plant, scenario.object, friction=mu.object)
     models = []
@@ -121,6 +131,47 @@ def add_push_scene(builder, scenario: Scenario, *, camera: bool = True,
     )
 
 
+def _add_dual_arm_scene(builder, scenario, plant, scene_graph, mu, *, camera: bool, arms: bool):
+    """The dual-arm variant of :func:`add_push_scene` (see :mod:`.dual_arm`): the 80 x 200 cm
+    table, the object, the torso and the two arms; each arm's ``desired_state`` input is left
+    for the caller."""
+    from pushviz_drake.scene.dual_arm import (  # noqa: PLC0415
+        add_dual_arm,
+        filter_arm_collisions,
+        home_positions,
+        marker_height,
+    )
+    from pushviz_drake.scene.table import DUAL_ARM_TABLE_SIZE  # noqa: PLC0415
+
+    add_table(plant, friction=mu.table, size=DUAL_ARM_TABLE_SIZE)
+    obj = add_object(plant, scenario.object, friction=mu.object)
+    model = None
+    if arms:
+        model = add_dual_arm(
+            plant, scenario.arms, object_height=scenario.object.height, friction=mu.pusher
+        )
+    plant.Finalize()
+    if model is not None:
+        filter_arm_collisions(plant, scene_graph, model)
+    sensor = add_camera(builder, scene_graph, scenario.camera) if camera else None
+    arm_models = model.arms if model is not None else ()
+    return PushScene(
+        plant=plant,
+        scene_graph=scene_graph,
+        object_instance=obj.model_instance,
+        object_body=obj.body,
+        pusher_instances=tuple(a.model_instance for a in arm_models),
+        pusher_bodies=tuple(a.tool for a in arm_models),
+        camera=sensor,
+        footprint=obj.footprint,
+        object_layout=obj.layout,
+        pusher_layouts=tuple(a.layout for a in arm_models),
+        arm_instances=tuple(a.model_instance for a in arm_models),
+        arm_homes=tuple(home_positions(scenario.arms, a.index) for a in arm_models),
+        pusher_marker_height=marker_height(scenario.arms, scenario.object.height),
+    )
+
+
 def _check_joint_layout(plant, model) -> None:
     """The servo assumes q = [x, y, yaw] and actuators in that order: verify it."""
     names = [j.name() for j in model.joints]
@@ -140,9 +191,19 @@ def _pose_xy_yaw(pose: Pose2d) -> tuple[float, float, float]:
 
 def set_initial_state(plant, plant_context, scenario: Scenario) -> None:
     """Object at ``object.initial_pose`` resting on the table (bottom at z = 0, at rest);
-    pushers (if present) at ``pushers.left_start`` / ``right_start``, at rest."""
+    pushers (if present) at ``pushers.left_start`` / ``right_start``, at rest; arms (``robots:
+    dual_arm``) at their home positions."""
     x, y, yaw = _pose_xy_yaw(scenario.object.initial_pose)
     set_object_pose(plant, plant_context, x=x, y=y, yaw=yaw)
+    if scenario.robots == "dual_arm":
+        from pushviz_drake.scene.dual_arm import ARM_SIDES, home_positions  # noqa: PLC0415
+
+        for index, side in enumerate(ARM_SIDES):
+            if plant.HasModelInstanceNamed(f"arm_{side}"):
+                instance = plant.GetModelInstanceByName(f"arm_{side}")
+                plant.SetPositions(plant_context, instance, home_positions(scenario.arms, index))
+                plant.SetVelocities(plant_context, instance, np.zeros(7))
+        return
     for side, start in (("left", scenario.pushers.left_start),
                         ("right", scenario.pushers.right_start)):
         if not plant.HasModelInstanceNamed(f"pusher_{side}"):

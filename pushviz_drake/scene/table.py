@@ -9,22 +9,24 @@ from __future__ import annotations
 
 #: Table top size (m): x, y, thickness.
 TABLE_SIZE = (2.0, 1.5, 0.04)
+#: The dual-arm set-up's table (Sec. 6.3.2: about 80 cm x 200 cm): x, y, thickness.
+DUAL_ARM_TABLE_SIZE = (2.0, 0.8, 0.04)
 #: Matte table colour (RGBA).
 TABLE_RGBA = (0.32, 0.42, 0.36, 1.0)
 
 
-def add_table(plant, *, friction: float):
+def add_table(plant, *, friction: float, size=TABLE_SIZE):
     """Weld the table to the world in its own model instance ``table``; return its body.
 
     ``friction`` is the table's per-geometry Coulomb coefficient (see
-    :func:`pushviz_drake.scene.contact.per_geometry_friction`).
+    :func:`pushviz_drake.scene.contact.per_geometry_friction`); ``size`` (x, y, thickness).
     """
     from pydrake.geometry import Box  # noqa: PLC0415
     from pydrake.math import RigidTransform  # noqa: PLC0415
 
     from pushviz_drake.scene.contact import table_proximity_properties  # noqa: PLC0415
 
-    lx, ly, lz = TABLE_SIZE
+    lx, ly, lz = size
     instance = plant.AddModelInstance("table")
     body = plant.AddRigidBody(name="table", model_instance=instance)
     plant.WeldFrames(
