@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pushviz_drake.core.angles import signed_angle
+from pushviz_drake.core.angles import motion_frame_axes, signed_angle
 
 
 def pushing_point_velocities(v: float, omega: float, *, r_L, r_R) -> tuple[np.ndarray, np.ndarray]:
@@ -94,3 +94,37 @@ def tip_velocity(v_point, v_T, x_F, y_F) -> np.ndarray:
     return np.array(
         [v_point @ np.asarray(x_F, float), v_point @ np.asarray(y_F, float)]
     ) + np.asarray(v_T, dtype=float)
+
+
+def finger_tip_velocities(
+    v: float,
+    omega: float,
+    *,
+    y_O,
+    r_L,
+    r_R,
+    tips,
+    contacts,
+    tip_axes,
+    k_e: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Final tool-tip velocities (v_FL, v_FR) of two finger tips, eqs. (5), (65)-(67).
+
+    All vectors in one planar frame (e.g. the object frame O). ``y_O``: the motion direction;
+    ``r_L``, ``r_R``: motion-frame (x, y) lever arms of the pushing points for (5), in the
+    units of v per omega; ``tips`` / ``contacts``: (2, 2) current tip positions and the tip
+    positions that touch the pushing points (left, right), for e of (65); ``tip_axes``: per
+    tip the pair (x_F, y_F) of its tool-frame axes. Returns each tip's velocity as tool-frame
+    components [along x_F, along y_F]: (66)/(67) with the pushing-point velocity of (5) turned
+    from motion-frame components into the common frame first.
+    """
+    x_axis, y_axis = motion_frame_axes(y_O)
+    v_points = pushing_point_velocities(v, omega, r_L=r_L, r_R=r_R)  # (5)
+    out = []
+    for k in (0, 1):
+        x_F, y_F = (np.asarray(a, dtype=float) for a in tip_axes[k])
+        v_point = v_points[k][0] * x_axis + v_points[k][1] * y_axis
+        e = np.asarray(contacts[k], dtype=float) - np.asarray(tips[k], dtype=float)
+        v_T = tip_tracking_velocity(e, x_axis, x_F, y_F, k_e=k_e)  # (65)
+        out.append(tip_velocity(v_point, v_T, x_F, y_F))  # (66) / (67)
+    return out[0], out[1]

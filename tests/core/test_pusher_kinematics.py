@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from pushviz_drake.core.angles import rotate
 from pushviz_drake.core.pusher_kinematics import (
+    finger_tip_velocities,
     heading_error,
     pushing_point_velocities,
     tip_tracking_velocity,
@@ -106,3 +107,28 @@ def test_tip_velocity_by_hand():
     x_F, y_F = np.array([0.0, 1.0]), np.array([-1.0, 0.0])
     v = tip_velocity([2.0, 3.0], [0.5, -0.25], x_F, y_F)
     assert np.allclose(v, [3.0 + 0.5, -2.0 - 0.25], atol=SPEED_TOL)
+
+
+def test_finger_tip_velocities_by_hand():
+    """(5) then (65)-(67) for two tips, worked out on paper.
+
+    y_O = +y, so x (the object's lateral axis) = +x. v = 0.02, omega = 0.1, lever arms
+    r_L = (-0.15, 0), r_R = (0.15, 0): (5) gives v_L = (0, 0.02 - 0.015) = (0, 0.005) and
+    v_R = (0, 0.035). The left tip is 1 cm left of its contact position: e = (0.01, 0), so (65)
+    with k_e = 2 asks for (0.02, 0); its tool axes are x_F = +y, y_F = -x, so (66) is
+    [0.005, 0] + [0, -0.02]. The right tip is 1 cm behind its contact position (no lateral
+    error, nothing to track) with x_F = +x, y_F = +y: (67) is [0, 0.035].
+    """
+    v_FL, v_FR = finger_tip_velocities(
+        0.02,
+        0.1,
+        y_O=[0.0, 1.0],
+        r_L=[-0.15, 0.0],
+        r_R=[0.15, 0.0],
+        tips=[[-0.16, -0.22], [0.15, -0.23]],
+        contacts=[[-0.15, -0.22], [0.15, -0.22]],
+        tip_axes=[([0.0, 1.0], [-1.0, 0.0]), ([1.0, 0.0], [0.0, 1.0])],
+        k_e=2.0,
+    )
+    assert np.allclose(v_FL, [0.005, -0.02], atol=SPEED_TOL)
+    assert np.allclose(v_FR, [0.0, 0.035], atol=SPEED_TOL)
