@@ -3,7 +3,8 @@
 Subcommands:
 
 * ``pushviz run SCENARIO.yaml``: simulate a scenario; optional replay HTML, figure, JSON.
-* ``pushviz demo``: the paper's first Khepera experiment, outputs in a folder.
+* ``pushviz demo [khepera|dual_arm]``: the paper's first Khepera experiment (Fig. 12) or its
+  dual-arm experiment (Figs. 15-16), outputs in a folder.
 
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
@@ -277,20 +278,27 @@ def _add_output_options(p) -> None:
 def _add_demo(subparsers) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="run the paper's first Khepera experiment (Fig. 12) and write its outputs",
+        help="run the paper's first Khepera experiment (Fig. 12) or its dual-arm experiment "
+        "(Figs. 15-16) and write its outputs",
         description=(
-            "Run examples/khepera_fig12.yaml (two Khepera-like robots, one uncalibrated camera, "
-            "rendered images) and write replay.html, figure.png and result.json into OUT."
+            "Run examples/khepera_fig12.yaml (two Khepera-like robots) or, with dual_arm, "
+            "examples/dual_arm_fig15.yaml (two 7-DOF arms pushing with finger tips), one "
+            "uncalibrated camera, rendered images, and write replay.html, figure.png and "
+            "result.json into OUT."
         ),
         formatter_class=_DefaultsFormatter,
     )
-    p.add_argument("which", nargs="?", default="khepera", choices=("khepera",),
+    p.add_argument("which", nargs="?", default="khepera", choices=tuple(DEMOS),
                    help="which robot setup")
     p.add_argument("--out", default="pushviz-out/demo", help="output folder")
     p.add_argument("--meshcat", action="store_true",
                    help="serve a live Meshcat view and print its URL")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_demo)
+
+
+#: Demo name -> scenario file in examples/.
+DEMOS = {"khepera": "khepera_fig12.yaml", "dual_arm": "dual_arm_fig15.yaml"}
 
 
 def examples_dir():
@@ -303,7 +311,7 @@ def examples_dir():
 def _cmd_demo(args) -> int:
     from pathlib import Path  # noqa: PLC0415
 
-    scenario = examples_dir() / "khepera_fig12.yaml"
+    scenario = examples_dir() / DEMOS[args.which]
     if not scenario.is_file():
         return _error(f"{scenario}: demo scenario not found (run from a source checkout)")
     out = Path(args.out)

@@ -39,7 +39,7 @@ from pushviz_drake.systems.controller import (
 )
 from pushviz_drake.systems.features import CameraFeatureExtractor, ProjectedFeatureSource
 from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY, KheperaPusherAdapter
-from pushviz_drake.systems.probe import GroundTruthProbe
+from pushviz_drake.systems.probe import ArmContactProbe, GroundTruthProbe
 
 #: Simulated time the run goes on after the servo has converged (robots stopped, settling).
 SETTLE_TIME = 1.0
@@ -145,11 +145,13 @@ class BuiltDiagram:
     feature_source: object
     selector: DirectionAndPointSelector
     controller: VisualServoController
-    adapter: KheperaPusherAdapter
+    adapter: KheperaPusherAdapter  # or ArmPusherAdapter (robots: dual_arm)
     target_features: ImageFeatures
     target_image: np.ndarray | None
     loggers: dict
     visualizer: object | None = None
+    #: robots: dual_arm: the arms' differential IK systems (left, right).
+    arm_iks: tuple = ()
 
 
 def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
@@ -176,6 +178,8 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     require_in_view("object.initial_pose", world(o.initial_pose, footprint), o.height)
     if not o.target_image:
         require_in_view("object.target_pose", world(o.target_pose, footprint), o.height)
+    if scenario.robots == "dual_arm":
+        return  # the arms start at their home pose, above the table
     ring = p.radius * np.array(
         [[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
     )
@@ -199,6 +203,7 @@ def controller_side(
     k, p = scenario.controller, scenario.pushers
     period = 1.0 / scenario.camera.rate_hz
     gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    arms = scenario.robots == "dual_arm"
     selector = DirectionAndPointSelector(
         period=period,
         target_features=target,
@@ -208,7 +213,7 @@ def controller_side(
         delta_gamma=math.radians(k.delta_gamma_deg),
         margin=math.radians(k.direction_margin_deg),
         directions=k.directions,
-        pusher_radius=p.radius,
+        pusher_radius=scenario.arms.tip_radius if arms else p.radius,
     )
     servo = VisualServoController(
         period=period,
@@ -220,6 +225,8 @@ def controller_side(
         phi_tolerance=math.radians(k.phi_tolerance_deg),
         terminal_radius=k.terminal_radius_px,
     )
+    if arms:
+        return selector, servo, arm_adapter(scenario, footprint=footprint)
     adapter = KheperaPusherAdapter(
         period=period,
         radius=p.radius,
@@ -238,6 +245,61 @@ def controller_side(
         lost_timeout=k.lost_timeout,
     )
     return selector, servo, adapter
+
+
+def arm_adapter(scenario: Scenario, *, footprint: np.ndarray):
+    """The ArmPusherAdapter for ``robots: dual_arm``, from the controller and arms settings."""
+    from pushviz_drake.scene.dual_arm import contact_height  # noqa: PLC0415
+    from pushviz_drake.systems.arm import ArmPusherAdapter  # noqa: PLC0415
+
+    k, a = scenario.controller, scenario.arms
+    return ArmPusherAdapter(
+        period=1.0 / scenario.camera.rate_hz,
+        tip_radius=a.tip_radius,
+        k_e=a.k_e,
+        speed_scale=k.speed_scale,
+        max_tip_speed=a.max_tip_speed,
+        approach_speed=a.approach_speed,
+        standoff=k.approach_standoff,
+        contact_height=contact_height(a, scenario.object.height),
+        travel_height=a.travel_height,
+        footprint=footprint,
+        stall_window=k.stall_window,
+        stall_decrease=k.stall_decrease,
+        max_reselections=k.max_reselections,
+        lost_timeout=k.lost_timeout,
+    )
+
+
+def add_arm_iks(builder, scenario: Scenario, scene: PushScene, adapter) -> tuple:
+    """One ArmDifferentialIK per arm (the robot's own kinematics and joint state), wired
+    between the adapter's tip commands and the plant's desired-state inputs."""
+    from pushviz_drake.scene.dual_arm import ARM_SIDES, arm_kinematics_plant  # noqa: PLC0415
+    from pushviz_drake.systems.arm_ik import ArmDifferentialIK  # noqa: PLC0415
+
+    plant = scene.plant
+    iks = []
+    for i, instance in enumerate(scene.arm_instances):
+        model, frame = arm_kinematics_plant(scenario.arms, object_height=scenario.object.height)
+        ik = builder.AddSystem(
+            ArmDifferentialIK(
+                plant=model,
+                tool_frame=frame,
+                home=scene.arm_homes[i],
+                base_height=scenario.arms.mount_z,
+                period=1.0 / scenario.arms.ik_rate_hz,
+                name=f"arm {ARM_SIDES[i]}",
+            )
+        )
+        ik.set_name(f"arm_ik_{ARM_SIDES[i]}")
+        builder.Connect(plant.get_state_output_port(instance), ik.GetInputPort("arm_state"))
+        builder.Connect(
+            ik.GetOutputPort("desired_state"), plant.get_desired_state_input_port(instance)
+        )
+        builder.Connect(adapter.GetOutputPort(f"tip_command_{i}"), ik.GetInputPort("tip_command"))
+        builder.Connect(ik.GetOutputPort("status"), adapter.GetInputPort(f"arm_status_{i}"))
+        iks.append(ik)
+    return tuple(iks)
 
 
 def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
@@ -270,7 +332,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
                 object_body_index=scene.object_body.index(),
                 pusher_body_indices=tuple(b.index() for b in scene.pusher_bodies),
                 object_height=scenario.object.height,
-                pusher_height=scenario.pushers.height,
+                pusher_height=(
+                    scenario.pushers.height
+                    if scene.pusher_marker_height is None
+                    else scene.pusher_marker_height
+                ),
                 object_layout=scene.object_layout,
                 footprint=scene.footprint,
                 pusher_layouts=scene.pusher_layouts,
@@ -293,6 +359,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
     for i, port in enumerate(scene.wheel_speed_ports):
         builder.Connect(adapter.GetOutputPort(f"wheel_speeds_{i}"), port)
+    arm_iks = add_arm_iks(builder, scenario, scene, adapter) if scene.arm_instances else ()
 
     probe = builder.AddSystem(
         GroundTruthProbe(
@@ -306,6 +373,22 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         "controller": LogVectorOutput(controller.GetOutputPort("telemetry"), builder, period),
         "adapter": LogVectorOutput(adapter.GetOutputPort("telemetry"), builder, period),
     }
+    if arm_iks:
+        from pushviz_drake.scene.dual_arm import geometry_categories  # noqa: PLC0415
+
+        contacts = builder.AddSystem(
+            ArmContactProbe(categories=geometry_categories(plant, scene.scene_graph))
+        )
+        builder.Connect(
+            plant.get_contact_results_output_port(), contacts.GetInputPort("contact_results")
+        )
+        loggers["arm_contacts"] = LogVectorOutput(
+            contacts.GetOutputPort("contacts"), builder, scenario.time_step
+        )
+        for i, instance in enumerate(scene.arm_instances):
+            loggers[f"arm_state_{i}"] = LogVectorOutput(
+                plant.get_state_output_port(instance), builder, scenario.time_step
+            )
     visualizer = None
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams  # noqa: PLC0415
@@ -329,6 +412,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         target_image=image,
         loggers=loggers,
         visualizer=visualizer,
+        arm_iks=arm_iks,
     )
 
 
@@ -363,6 +447,10 @@ class RunResult:
     #: (N, 2) object footprint in its own frame (m).
     footprint: np.ndarray | None = None
     metrics: dict = field(default_factory=dict)
+    #: robots: dual_arm: (M, 3) forbidden arm contacts (``ARM_CONTACTS``) and (M, 2, 14) arm
+    #: joint states [q, v], sampled every plant step; empty otherwise.
+    arm_contacts: np.ndarray | None = None
+    arm_states: np.ndarray | None = None
 
     def column(self, name: str) -> np.ndarray:
         """One telemetry column by name (controller first, then adapter)."""
@@ -468,6 +556,7 @@ def run_scenario(
         pusher_poses=truth[:, 3:].reshape(len(truth), -1, 3),
         controller=logs["controller"].data().T,
         adapter=logs["adapter"].data().T,
+        adapter_columns=_adapter_columns(scenario),
         sim_time=context.get_time(),
         wall_time=time.perf_counter() - wall_start,
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
@@ -479,5 +568,18 @@ def run_scenario(
         target_image=built.target_image,
         footprint=built.scene.footprint,
     )
+    if "arm_contacts" in logs:
+        result.arm_contacts = logs["arm_contacts"].data().T
+        result.arm_states = np.stack(
+            [logs[f"arm_state_{i}"].data().T for i in range(len(built.arm_iks))], axis=1
+        )
     result.metrics = run_metrics(result)
     return result
+
+
+def _adapter_columns(scenario: Scenario) -> tuple:
+    if scenario.robots == "dual_arm":
+        from pushviz_drake.systems.arm import ARM_TELEMETRY  # noqa: PLC0415
+
+        return ARM_TELEMETRY
+    return KHEPERA_TELEMETRY

@@ -90,11 +90,11 @@ class ArmConfig:
     #: Arm bases at (-mount_x, mount_y, mount_z) (left) and (+mount_x, mount_y, mount_z).
     mount_x: float = 0.28
     mount_y: float = -0.74
-    mount_z: float = 0.22
+    mount_z: float = 0.3
     #: Home joint positions of the left arm (deg); the right arm mirrors them. The default
     #: holds the tip 18 cm above the table, 48 cm in front of the base, finger down.
     home_deg: list[float] = field(
-        default_factory=lambda: [104.5, 59.4, -30.7, 104.6, 55.2, 32.3, 127.2]
+        default_factory=lambda: [100.1, 68.3, -24.4, 100.0, 60.5, 26.1, 122.9]
     )
     #: Flange to the centre of the finger's contact cylinder (m).
     tool_length: float = 0.15
@@ -160,8 +160,10 @@ class ControllerConfig:
     #: Pusher speed cap (m/s); (v, omega) are scaled together to respect it (paper: 0.1).
     max_speed: float = 0.1
     #: How the motion direction is chosen: "face_normal" (the best inward face normal, Sec.
-    #: 6.1's equal-depth pushing points, for robots that only push forwards) or "optimal" (the
-    #: exact optimum of (53), any pushable direction).
+    #: 6.1's equal-depth pushing points, for robots that only push forwards), "optimal" (the
+    #: exact optimum of (53), any pushable direction) or "face_normal_centre" (face normals
+    #: with the object's centre G as the servo's point, for pushers that can also push
+    #: sideways: the dual arm's finger tips).
     directions: str = "face_normal"
     #: Margin (degrees) kept inside the forward-motion limits (42) when choosing the direction.
     direction_margin_deg: float = 5.0

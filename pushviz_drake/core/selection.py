@@ -25,8 +25,8 @@ from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints, pus
 _ORIGIN = np.zeros(2)
 #: Resolution of the search over pushable directions when the optimum of (53) is not pushable.
 DIRECTION_GRID = 1440
-#: The two ways of choosing the motion direction, see :func:`select_task`.
-DIRECTION_MODES = ("optimal", "face_normal")
+#: The ways of choosing the motion direction, see :func:`select_task`.
+DIRECTION_MODES = ("optimal", "face_normal", "face_normal_centre")
 
 
 @dataclass(frozen=True)
@@ -162,6 +162,11 @@ def select_task(
     face). So the limit (43)-(44) uses a turning radius of at least D / mu
     (``Selection.sliding_radius``), which keeps the commanded motion one the pushes can make.
 
+    ``directions="face_normal_centre"``: face-normal directions as above, but G itself plays
+    G in the image state, as in the paper's (5): for pushers that can also push sideways (the
+    arms' finger tips), which give the pushing points the lateral velocities -r_y omega of (5)
+    and so turn the object about G. No sliding radius then limits the turn.
+
     Raises ValueError when the object already sits on its target (no direction to the goal),
     NoPushingRegionError when no direction at all is pushable.
     """
@@ -176,7 +181,7 @@ def select_task(
         state, _, _ = image_state_for(H, H_target, y_O)
         choice = select_alpha(state.phi_bar, margin=margin, **k)
         y_O = unmap_direction(H, _ORIGIN, direction_from_alpha(G, G_star, choice.alpha_bar))
-    searched = directions == "face_normal"
+    searched = directions in ("face_normal", "face_normal_centre")
     if not searched:
         try:
             push = pushing_points(footprint, _ORIGIN, y_O, mu=mu, delta_gamma=delta_gamma)
@@ -185,7 +190,7 @@ def select_task(
     if searched:
         candidates = (
             face_normals(footprint)
-            if directions == "face_normal"
+            if directions in ("face_normal", "face_normal_centre")
             else _unit_grid(DIRECTION_GRID)
         )
         y_O, push = _best_pushable(

@@ -443,3 +443,21 @@ def arm_kinematics_plant(config: ArmConfig, *, object_height: float):
     )
     plant.Finalize()
     return plant, arm.tool.body_frame()
+
+
+def geometry_categories(plant, scene_graph) -> dict:
+    """Collision geometry id -> "tip" (a finger's contact tip), "arm" (links, tool shafts,
+    torso), "table" or "object", for :class:`pushviz_drake.systems.probe.ArmContactProbe`."""
+    inspector = scene_graph.model_inspector()
+    categories = {}
+    for name, category in (("table", "table"), ("object", "object"), ("torso", "arm"),
+                           ("arm_left", "arm"), ("arm_right", "arm")):
+        if not plant.HasModelInstanceNamed(name):
+            continue
+        instance = plant.GetModelInstanceByName(name)
+        for index in plant.GetBodyIndices(instance):
+            body = plant.get_body(index)
+            for geometry in plant.GetCollisionGeometriesForBody(body):
+                tip = inspector.GetName(geometry).endswith("_tip")
+                categories[geometry] = "tip" if tip else category
+    return categories

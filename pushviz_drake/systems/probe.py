@@ -53,3 +53,66 @@ class GroundTruthProbe(LeafSystem):
     def _calc(self, context, output):
         poses = self._poses.Eval(context)
         output.SetFromVector([value for i in self._indices for value in planar_pose(poses[i])])
+
+
+#: Layout of :class:`ArmContactProbe`'s output: contact pairs (point or hydroelastic) that
+#: must never happen with the dual arm.
+ARM_CONTACTS = ("arm_arm", "arm_table", "arm_object")
+
+
+class ArmContactProbe(LeafSystem):
+    """Contact results -> counts of forbidden arm contacts (evaluation only).
+
+    .. pydrake_system::
+
+        name: ArmContactProbe
+        input_ports:
+        - contact_results
+        output_ports:
+        - contacts
+
+    - ``contact_results``: the plant's ``ContactResults``.
+    - ``contacts`` (3,): ``ARM_CONTACTS``: pairs between two arm geometries (links, tools, the
+      torso: self-collision, the arms touching each other), between an arm geometry and the
+      table, and between an arm geometry other than a finger's contact tip and the object.
+
+    ``categories``: geometry id -> "tip", "arm", "table", "object" (others are ignored).
+    """
+
+    def __init__(self, *, categories: dict):
+        super().__init__()
+        from pydrake.multibody.plant import ContactResults  # noqa: PLC0415
+
+        self._categories = dict(categories)
+        self._results = self.DeclareAbstractInputPort(
+            name="contact_results", model_value=AbstractValue.Make(ContactResults())
+        )
+        self.DeclareVectorOutputPort(
+            name="contacts",
+            model_value=BasicVector(len(ARM_CONTACTS)),
+            calc=self._calc,
+            prerequisites_of_calc={self._results.ticket()},
+        )
+
+    def _pairs(self, results):
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            yield info.point_pair().id_A, info.point_pair().id_B
+        for i in range(results.num_hydroelastic_contacts()):
+            surface = results.hydroelastic_contact_info(i).contact_surface()
+            yield surface.id_M(), surface.id_N()
+
+    def _calc(self, context, output):
+        counts = [0, 0, 0]
+        for a, b in self._pairs(self._results.Eval(context)):
+            pair = {self._categories.get(a, ""), self._categories.get(b, "")}
+            arm_like = pair & {"arm", "tip"}
+            if pair <= {"arm", "tip"} and len(self._categories.get(a, "")) and len(
+                self._categories.get(b, "")
+            ):
+                counts[0] += 1
+            elif arm_like and "table" in pair:
+                counts[1] += 1
+            elif "arm" in pair and "object" in pair:
+                counts[2] += 1
+        output.SetFromVector(counts)

@@ -1,4 +1,5 @@
-"""Figures like the paper's Figs. 12-14: images, paths, image state and pusher commands."""
+"""Figures like the paper's Figs. 12-14 (Kheperas) and 16 (dual arm): images, paths, image
+state and pusher commands."""
 
 from __future__ import annotations
 
@@ -97,6 +98,10 @@ def plot_run(result, path: str | Path, *, footprint: np.ndarray, initial_image=N
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [ln.get_label() for ln in lines], loc="upper right", fontsize=8)
 
+    if s.robots == "dual_arm":
+        _plot_tip_velocities(fig, grid, result)
+        return _save(fig, s, path)
+
     ax = fig.add_subplot(grid[2, 0])
     for i in range(result.pusher_poses.shape[1]):
         ax.plot(t, 100 * result.column(f"v_{i}"), color=PUSHER_COLOURS[i], label=f"v pusher {i}")
@@ -114,8 +119,26 @@ def plot_run(result, path: str | Path, *, footprint: np.ndarray, initial_image=N
     ax.legend(fontsize=8)
     ax.set_title("pusher angular speeds (64)")
 
+    return _save(fig, s, path)
+
+
+def _save(fig, s, path: Path) -> Path:
     fig.suptitle(f"{s.name}: {s.robots}, {s.mode} mode")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _plot_tip_velocities(fig, grid, result) -> None:
+    """The dual arm's bottom row, as the first row of the paper's Fig. 16: each finger tip's
+    final velocity (66)/(67), x component red and y component blue, in its tool frame."""
+    t = result.times
+    for i, (side, eq) in enumerate((("left", "(66)"), ("right", "(67)"))):
+        ax = fig.add_subplot(grid[2, i])
+        ax.plot(t, 100 * result.column(f"vx_{i}"), color="tab:red", label=r"$v_x$")
+        ax.plot(t, 100 * result.column(f"vy_{i}"), color="tab:blue", label=r"$v_y$")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("tip velocity (cm/s)")
+        ax.legend(fontsize=8)
+        ax.set_title(f"{side} tool tip {eq}, tool frame")

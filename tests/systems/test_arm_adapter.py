@@ -1,0 +1,133 @@
+"""The dual-arm adapter on a bare Context with hand-made inputs: the approach commands and the
+pushing tip velocities (5), (65)-(67) in each tool's own frame."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.core.control_law import Gains, ObjectCommand
+from pushviz_drake.core.kinematic_loop import pose_matrix
+from pushviz_drake.core.selection import select_task
+from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
+from pushviz_drake.systems.arm import ArmPusherAdapter
+from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+
+BOX = np.array([[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]])
+SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
+SPEED_SCALE = 0.002
+K_E = 1.0
+CONTACT_HEIGHT, TRAVEL_HEIGHT = 0.05, 0.14
+TIP_RADIUS = 0.02
+
+
+def _adapter():
+    return ArmPusherAdapter(
+        period=0.04,
+        tip_radius=TIP_RADIUS,
+        k_e=K_E,
+        speed_scale=SPEED_SCALE,
+        max_tip_speed=0.05,
+        approach_speed=0.06,
+        standoff=0.03,
+        contact_height=CONTACT_HEIGHT,
+        travel_height=TRAVEL_HEIGHT,
+        footprint=BOX,
+    )
+
+
+def _selection(H):
+    return select_task(
+        H,
+        SCALE @ pose_matrix((0.0, 0.3, 0.0)),
+        BOX,
+        gains=Gains(k_rho=0.03, k_alpha=0.15, k_phi=0.05),
+        mu=0.5,
+        delta_gamma=math.radians(10.0),
+        margin=math.radians(5.0),
+        directions="face_normal_centre",
+        pusher_radius=TIP_RADIUS,
+    )
+
+
+def _context(adapter, tips, *, phase, servo=None, heights=(CONTACT_HEIGHT,) * 2):
+    """Object at the origin of W (so O = W), the target 0.3 m ahead; ``tips``: (position,
+    heading) of each tool in O (m)."""
+    H = SCALE @ pose_matrix((0.0, 0.0, 0.0))
+    selection = _selection(H)
+    tools = tuple(
+        PusherFeatures(valid=True, position=SCALE[:2, :2] @ p, heading=np.asarray(h, float))
+        for p, h in tips
+    )
+    context = adapter.CreateDefaultContext()
+    adapter.GetInputPort("features").FixValue(
+        context, ImageFeatures(valid=True, object_homography=H, pushers=tools)
+    )
+    adapter.GetInputPort("selection").FixValue(
+        context, SelectionStatus(selection=selection, message="selected", count=1)
+    )
+    adapter.GetInputPort("servo").FixValue(context, servo or ServoOutput())
+    for i in (0, 1):
+        adapter.GetInputPort(f"arm_status_{i}").FixValue(
+            context, np.array([heights[i], 1.0, 0.0, 0.3])
+        )
+    context.get_mutable_discrete_state(0).SetFromVector([float(phase), 0.0, 1.0, np.nan,
+                                                         np.nan, np.nan])
+    return context, selection
+
+
+def test_travel_goes_above_the_standoff_points():
+    adapter = _adapter()
+    up = ([0.0, 1.0],) * 2  # both tools' x_F along +y of O
+    context, selection = _context(
+        adapter, [((-0.2, -0.5), up[0]), ((0.2, -0.5), up[1])], phase=Phase.TRAVEL,
+        heights=(0.18, 0.18),
+    )
+    assert np.allclose(selection.y_O, [0.0, 1.0])
+    for i in (0, 1):
+        v_Fx, v_Fy, z = adapter.GetOutputPort(f"tip_command_{i}").Eval(context)
+        assert z == TRAVEL_HEIGHT
+        # The standoffs lie 0.25 m ahead (+y = +x_F) and a few mm sideways: mostly forwards,
+        # at the approach speed cap.
+        assert v_Fx == pytest.approx(0.06, abs=2e-3)
+        assert abs(v_Fy) < 0.005
+
+
+def test_push_gives_the_tip_velocities_of_5_and_65_to_67():
+    adapter = _adapter()
+    v_px, omega = 10.0, 0.02
+    command = ObjectCommand(v=v_px, omega=omega, v_raw=v_px, omega_raw=omega, limited=False,
+                            scale=1.0)
+    servo = ServoOutput(active=True, converged=False, command=command, lyapunov=1.0)
+    H = SCALE @ pose_matrix((0.0, 0.0, 0.0))
+    sel = _selection(H)
+    P_L, P_R = sel.push.P_L, sel.push.P_R
+    contact_L = P_L - TIP_RADIUS * sel.normal_L
+    contact_R = P_R - TIP_RADIUS * sel.normal_R
+    # Left tool 1 cm left of its contact position, x_F = +y; right tool on its contact
+    # position, turned by -90 deg (x_F = +x, so y_F = +y).
+    context, _ = _context(
+        adapter,
+        [(contact_L - (0.01, 0.0), (0.0, 1.0)), (contact_R, (1.0, 0.0))],
+        phase=Phase.PUSH,
+        servo=servo,
+    )
+    v = v_px * SPEED_SCALE  # m/s
+    # (5) with the lever arms from G (the origin of O), motion frame x = +x, y = +y:
+    v_L = np.array([-P_L[1] * omega, v + P_L[0] * omega])
+    v_R = np.array([-P_R[1] * omega, v + P_R[0] * omega])
+    # (66): left tool axes x_F = (0, 1), y_F = (-1, 0); (65): e = (0.01, 0) along x,
+    # v_T = k_e e in tool components (0, -0.01).
+    expected_L = np.array([v_L[1], -v_L[0]]) + K_E * np.array([0.0, -0.01])
+    # (67): right tool axes x_F = (1, 0), y_F = (0, 1); no lateral error.
+    expected_R = v_R
+    left = adapter.GetOutputPort("tip_command_0").Eval(context)
+    right = adapter.GetOutputPort("tip_command_1").Eval(context)
+    np.testing.assert_allclose(left[:2], expected_L, atol=1e-9)
+    np.testing.assert_allclose(right[:2], expected_R, atol=1e-9)
+    assert left[2] == right[2] == CONTACT_HEIGHT
+    # The lateral terms -r_y omega of (5) are there: the tips turn the box about G.
+    assert v_L[0] == pytest.approx(0.2 * omega)
