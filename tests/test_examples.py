@@ -1,4 +1,5 @@
-"""Every example runs: each scenario file (rendered, briefly) and the hand-built diagram."""
+"""Every example runs: each scenario file (briefly, in its own mode: the Khepera ones
+rendered) and the hand-built diagrams."""
 
 from __future__ import annotations
 
@@ -25,9 +26,10 @@ def test_there_are_the_three_paper_scenarios():
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_example_scenario_runs_rendered(path):
+def test_example_scenario_runs(path):
     scenario = load_scenario(path)
-    assert scenario.mode == "rendered"
+    if scenario.robots == "khepera":
+        assert scenario.mode == "rendered"
     scenario.duration = SMOKE_DURATION
     result = run_scenario(scenario)
     assert result.selection_message == "selected"
@@ -54,3 +56,16 @@ def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     result = run_scenario(scenario)
     rho = result.column("rho_bar")[list(np.round(result.times, 6)).index(1.0)]
     assert rho_by_hand == pytest.approx(rho, abs=0.05)
+
+
+@pytest.mark.timeout(120)
+def test_the_hand_built_dual_arm_diagram_runs(capsys):
+    path = EXAMPLES / "build_dual_arm_by_hand.py"
+    spec = importlib.util.spec_from_file_location("build_dual_arm_by_hand", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--duration", str(SMOKE_DURATION)]) == 0
+    out = capsys.readouterr().out
+    assert "final error:" in out
+    rho = float(out.splitlines()[1].split("rho_bar =")[1].split("px")[0])
+    assert rho == pytest.approx(127.0, abs=2.0)  # the paper's initial image state

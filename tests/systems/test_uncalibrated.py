@@ -22,6 +22,7 @@ EXAMPLES = PACKAGE.parent / "examples"
 CONTROLLER_SIDE = [
     "systems/controller.py",
     "systems/khepera.py",
+    "systems/arm.py",
     "core/selection.py",
     "core/approach.py",
     "core/stall.py",
@@ -66,10 +67,13 @@ def test_controller_side_modules_do_not_import_the_camera_or_the_plant(relative)
 
 
 def test_controller_side_constructors_take_no_camera_or_pose():
+    from pushviz_drake.systems.arm import ArmPusherAdapter
     from pushviz_drake.systems.controller import DirectionAndPointSelector, VisualServoController
     from pushviz_drake.systems.khepera import KheperaPusherAdapter
 
-    for cls in (DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter):
+    for cls in (
+        DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter, ArmPusherAdapter
+    ):
         names = set(inspect.signature(cls).parameters)
         suspicious = {n for n in names if any(w in n for w in ("camera", "intrinsic", "pose"))}
         assert not suspicious, f"{cls.__name__} takes {suspicious}"
@@ -105,3 +109,28 @@ def _connections(diagram):
             (source, source.get_output_port(int(output_index)).get_name()),
             (sink, sink.get_input_port(int(input_index)).get_name()),
         )
+
+
+def test_dual_arm_controller_side_sees_features_and_its_own_joints_only():
+    """The arm adapter is fed by the features, the selector, the servo and the arms' IK
+    statuses; each arm's IK by the adapter and its own arm's joint state (proprioception)."""
+    scenario = load_scenario(EXAMPLES / "dual_arm_fig15.yaml")
+    scenario.mode = "projected"
+    built = build_diagram(scenario)
+    controller_side = {built.selector, built.controller, built.adapter, *built.arm_iks}
+    allowed = controller_side | {built.feature_source}
+    plant = built.scene.plant
+    arm_state_ports = {
+        plant.get_state_output_port(instance).get_name() for instance in built.scene.arm_instances
+    }
+    fed = 0
+    for (source, source_port), (sink, port) in _connections(built.diagram):
+        if sink not in controller_side:
+            continue
+        fed += 1
+        if sink in built.arm_iks and port == "arm_state":
+            assert source is plant and source_port in arm_state_ports
+            continue
+        assert source in allowed, f"{sink.get_name()}.{port} fed by {source.get_name()}"
+    # As the Khepera's 7, plus 2 arm statuses, plus 2 x (tip command, arm state).
+    assert fed == 13
