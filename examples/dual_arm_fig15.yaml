@@ -11,11 +11,14 @@ object:
   size: [0.6, 0.4]
   height: 0.1
   mass: 2.0
-  initial_pose: {x: 0.064, y: -0.099, yaw_deg: 6.53}
+  # Six markers (3 x 2): the arms hide the near row from the head camera while they push.
+  markers: 6
+  initial_pose: {x: 0.067, y: -0.066, yaw_deg: 8.43}
   target_pose: {x: 0.0, y: 0.14, yaw_deg: 0}
 camera:
-  position: [0.0, -0.9, 1.2]
-  look_at: [0.0, 0.0, 0.0]
+  # On the robot's head, above and in front of the torso, looking down at the table.
+  position: [0.0, -0.55, 1.45]
+  look_at: [0.0, 0.05, 0.0]
   width: 1024
   height: 768
   fov_y_deg: 45
@@ -31,11 +34,11 @@ controller:
   # Face-normal pushes with G as the servo's point: the tips also push sideways, (5).
   directions: face_normal_centre
   approach_standoff: 0.03
-  # The last 90 px steer phi_bar to zero (core.control_law): with forward-only pushing the
-  # heading can only be turned while the box still travels.
+  # The last 90 px steer phi_bar to zero (core.control_law) while the tips push obliquely
+  # towards the goal (arms.oblique_end_game): with forward-only pushing the heading can only
+  # be turned while the box still travels.
   terminal_radius_px: 90
-  rho_tolerance_px: 8
-  phi_tolerance_deg: 1.0
+  rho_tolerance_px: 4
   # The paper's gains are slow: judge progress over 40 s, and stop (rather than re-approach)
   # when it ends.
   stall_window: 40.0

@@ -268,6 +268,10 @@ def arm_adapter(scenario: Scenario, *, footprint: np.ndarray):
         stall_decrease=k.stall_decrease,
         max_reselections=k.max_reselections,
         lost_timeout=k.lost_timeout,
+        oblique_radius=k.terminal_radius_px if a.oblique_end_game else 0.0,
+        oblique_cone=math.atan(pushing_mu(scenario)),
+        k_rho=k.k_rho,
+        k_phi=k.k_phi,
     )
 
 

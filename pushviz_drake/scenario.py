@@ -59,6 +59,8 @@ class ObjectConfig:
     target_pose: Pose2d = field(default_factory=Pose2d)
     #: Optional PNG target image (taken by the same camera). Empty: render it from target_pose.
     target_image: str = ""
+    #: Number of top-face markers: 4 (2 x 2) or 6 (3 x 2, for when arms hide part of the top).
+    markers: int = 4
 
 
 @dataclass
@@ -112,11 +114,17 @@ class ArmConfig:
     #: together to respect it) and during the approach.
     max_tip_speed: float = 0.05
     approach_speed: float = 0.06
-    #: Tracking gain k_e of (65) (1/s: lateral tip error in m -> m/s). The paper's 0.003 is in
-    #: its own (unstated) units.
-    k_e: float = 1.0
+    #: Tracking gain k_e of (65) (1/s: lateral tip error in m -> m/s; the paper's 0.003). It
+    #: must stay small: the arms are position-controlled, so (65) also caps the sideways
+    #: force a tip can put on the object (a stiff k_e lets the tips slide along the face
+    #: instead of carrying the object sideways in the oblique end game).
+    k_e: float = 0.003
     #: Rate of the differential IK (Hz) between the camera frames.
     ik_rate_hz: float = 100.0
+    #: Within ``controller.terminal_radius_px`` of the goal, push obliquely (inside the
+    #: friction cone) straight towards the goal instead of only along the face normal; see
+    #: ``ArmPusherAdapter._oblique``. An addition to the paper for the last pixels.
+    oblique_end_game: bool = True
 
 
 @dataclass
@@ -290,6 +298,7 @@ def validate_scenario(s: Scenario) -> None:
             "needs at least three [x, y] vertices",
         )
     _require(o.height > 0, "object.height", "must be positive")
+    _require(o.markers in (4, 6), "object.markers", "must be 4 or 6")
     _require(o.mass > 0, "object.mass", "must be positive")
     _require(o.friction_table >= 0, "object.friction_table", "must be >= 0")
     _require(o.friction_pusher > 0, "object.friction_pusher", "must be positive")

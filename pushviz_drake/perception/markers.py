@@ -77,6 +77,9 @@ def _polygon_contains(vertices: np.ndarray, points: np.ndarray) -> np.ndarray:
 def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> MarkerLayout:
     """Markers for a convex footprint (CCW vertices in B, centroid at the origin).
 
+    ``max_markers``: 4 (a 2 x 2 grid) or 6 (3 x 2); markers keep a quiet zone of a fifth of
+    their side from the footprint's edges and from each other.
+
     Places up to ``max_markers`` equal squares inside the footprint, spread towards its
     extremities (a wide baseline makes the fitted homography accurate): the marker side is
     chosen as the largest of a few candidates that still fits at every position with a
@@ -86,11 +89,13 @@ def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> Marke
     lo = vertices.min(axis=0)
     hi = vertices.max(axis=0)
     extent = hi - lo
-    # Candidate centres: a 2 x 2 grid at 30% / 70% of the bounding box, then the centre.
-    grid = [
-        (lo[0] + f[0] * extent[0], lo[1] + f[1] * extent[1])
-        for f in ((0.22, 0.72), (0.78, 0.72), (0.78, 0.28), (0.22, 0.28))
-    ]
+    # Candidate centres: a 2 x 2 grid at 22% / 78% of the bounding box; with six markers a
+    # 3 x 2 grid (more markers stay in view when something hides part of the top).
+    fractions = ((0.22, 0.72), (0.78, 0.72), (0.78, 0.28), (0.22, 0.28))
+    if max_markers == 6:
+        fractions = ((0.17, 0.72), (0.5, 0.72), (0.83, 0.72), (0.83, 0.28), (0.5, 0.28),
+                     (0.17, 0.28))
+    grid = [(lo[0] + f[0] * extent[0], lo[1] + f[1] * extent[1]) for f in fractions]
     for side in np.linspace(0.45, 0.1, 15) * float(min(extent)):
         placed = []
         for centre in grid:
@@ -102,11 +107,16 @@ def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> Marke
             d = np.array(
                 [[-margin, margin], [margin, margin], [margin, -margin], [-margin, -margin]]
             )
-            if _polygon_contains(vertices, c + d).all():
+            apart = max_markers != 6 or all(
+                max(abs(m.centre[0] - o.centre[0]), abs(m.centre[1] - o.centre[1]))
+                >= side + 2.0 * margin
+                for o in placed
+            )
+            if _polygon_contains(vertices, c + d).all() and apart:
                 placed.append(m)
             if len(placed) == max_markers:
                 break
-        if len(placed) >= 2:
+        if len(placed) >= (2 if max_markers != 6 else 6):
             return MarkerLayout(
                 tuple(placed), (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
             )

@@ -103,7 +103,7 @@ def footprint_vertices(config: ObjectConfig) -> np.ndarray:
 
 def object_layout(config: ObjectConfig) -> MarkerLayout:
     """The object's top-face marker layout (in O's x/y, see ``perception.markers``)."""
-    return object_marker_layout(footprint_vertices(config))
+    return object_marker_layout(footprint_vertices(config), max_markers=config.markers)
 
 
 def prism_inertia(
@@ -142,7 +142,7 @@ def object_mesh_path(config: ObjectConfig) -> Path:
         vertices=vertices,
         z_bottom=0.0,
         z_top=float(config.height),
-        layout=object_marker_layout(vertices),
+        layout=object_marker_layout(vertices, max_markers=config.markers),
         side_rgb=OBJECT_SIDE_RGB,
     )
 
@@ -180,7 +180,7 @@ def add_object(plant, config: ObjectConfig, *, friction: float) -> ObjectModel:
     from pushviz_drake.scene.contact import object_proximity_properties  # noqa: PLC0415
 
     footprint = footprint_vertices(config)
-    layout = object_marker_layout(footprint)
+    layout = object_marker_layout(footprint, max_markers=config.markers)
     h = float(config.height)
     p_OScm, inertia = prism_inertia(footprint, h, float(config.mass))
     instance = plant.AddModelInstance("object")

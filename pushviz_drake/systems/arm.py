@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pushviz_drake.core.angles import motion_frame_axes
+from pushviz_drake.core.angles import motion_frame_axes, rotate
 from pushviz_drake.core.approach import (
     CONTACT_TOLERANCE,
     Phase,
@@ -142,8 +142,16 @@ class ArmPusherAdapter(LeafSystem):
         stall_decrease: float = 0.05,
         max_reselections: int = 3,
         lost_timeout: float = 5.0,
+        oblique_radius: float = 0.0,
+        oblique_cone: float = 0.0,
+        k_rho: float = 0.0,
+        k_phi: float = 0.0,
     ):
         super().__init__()
+        self._oblique_radius = float(oblique_radius)
+        self._oblique_cone = float(oblique_cone)
+        self._k_rho = float(k_rho)
+        self._k_phi = float(k_phi)
         self._radius = float(tip_radius)
         self._k_e = float(k_e)
         self._speed_scale = float(speed_scale)
@@ -314,10 +322,16 @@ class ArmPusherAdapter(LeafSystem):
             np.array([(p - selection.reference) @ x_axis, (p - selection.reference) @ y_axis])
             for p in (selection.push.P_L, selection.push.P_R)
         ]
-        # (5) in metres: the servo's v (px/s) times speed_scale (m/s per px/s), omega (rad/s).
+        state = servo.geometry.state if servo.geometry is not None else None
+        if state is not None and state.rho_bar < self._oblique_radius:
+            v, omega, lateral = self._oblique(state, lever)
+        else:
+            v, omega, lateral = c.v * self._speed_scale, c.omega, 0.0
+        # (5) in metres: the servo's v (px/s) times speed_scale (m/s per px/s), omega (rad/s);
+        # plus, in the oblique end game, a sideways translation of the object.
         v_FL, v_FR = finger_tip_velocities(
-            c.v * self._speed_scale,
-            c.omega,
+            v,
+            omega,
             y_O=selection.y_O,
             r_L=lever[0],
             r_R=lever[1],
@@ -326,6 +340,10 @@ class ArmPusherAdapter(LeafSystem):
             tip_axes=[tools[a][2] for a in arms],
             k_e=self._k_e,
         )
+        if lateral:
+            for k, a in enumerate(arms):
+                shift = to_tool_frame(lateral * x_axis, *tools[a][2])
+                (v_FL, v_FR)[k][:] += shift
         fastest = max(np.linalg.norm(v_FL), np.linalg.norm(v_FR))
         scale = min(1.0, self._max_tip_speed / fastest) if fastest > 0 else 1.0
         velocity = [np.zeros(2), np.zeros(2)]
@@ -333,6 +351,24 @@ class ArmPusherAdapter(LeafSystem):
             if tools[arm][0]:
                 velocity[arm] = scale * v
         return TipCommands(tuple(velocity), height, (False, False))
+
+    def _oblique(self, state, lever) -> tuple[float, float, float]:
+        """End game near the goal (rho_bar < ``oblique_radius``): finger tips can push a face
+        obliquely, within ``oblique_cone`` of its normal (the friction cone less a margin), so
+        the object is translated straight towards the goal when the goal's bearing alpha_bar
+        lies inside that cone (clamped to it otherwise), at k_rho rho_bar times the bearing's
+        cosine from the pushed direction, while omega = -k_phi phi_bar turns it, limited so
+        that neither tip falls behind its face. Returns (forward m/s, omega rad/s, sideways
+        m/s along the motion frame's x)."""
+        bearing = float(np.clip(-state.alpha_bar, -self._oblique_cone, self._oblique_cone))
+        speed = self._k_rho * state.rho_bar * self._speed_scale
+        speed *= max(0.0, float(np.cos(-state.alpha_bar - bearing)))
+        direction = rotate(np.array([0.0, 1.0]), bearing)  # motion-frame (x, y) components
+        forward, lateral = speed * direction[1], speed * direction[0]
+        omega = -self._k_phi * state.phi_bar
+        arm = max(abs(lever[0][0]), abs(lever[1][0]), 1e-6)
+        omega = float(np.clip(omega, -forward / arm, forward / arm))
+        return forward, omega, lateral
 
     # -- events and outputs ----------------------------------------------------------------
     def _mode_of(self, context) -> tuple[Phase, int]:

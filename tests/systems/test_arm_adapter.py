@@ -10,8 +10,9 @@ import pytest
 
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.control_law import Gains, ObjectCommand
+from pushviz_drake.core.image_state import ImageState
 from pushviz_drake.core.kinematic_loop import pose_matrix
-from pushviz_drake.core.selection import select_task
+from pushviz_drake.core.selection import ServoGeometry, select_task
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.arm import ArmPusherAdapter
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
@@ -24,8 +25,9 @@ CONTACT_HEIGHT, TRAVEL_HEIGHT = 0.05, 0.14
 TIP_RADIUS = 0.02
 
 
-def _adapter():
+def _adapter(**oblique):
     return ArmPusherAdapter(
+        **oblique,
         period=0.04,
         tip_radius=TIP_RADIUS,
         k_e=K_E,
@@ -131,3 +133,32 @@ def test_push_gives_the_tip_velocities_of_5_and_65_to_67():
     assert left[2] == right[2] == CONTACT_HEIGHT
     # The lateral terms -r_y omega of (5) are there: the tips turn the box about G.
     assert v_L[0] == pytest.approx(0.2 * omega)
+
+
+def test_oblique_end_game_pushes_towards_the_goal_inside_the_cone():
+    """Inside the oblique radius: the goal 10 deg to the left of y (alpha_bar = -10 deg, the
+    cone is 20 deg), rho_bar = 20 px, phi_bar = 0: both tips translate the box straight at
+    the goal, at k_rho rho_bar speed_scale (m/s) along (-sin 10 deg, cos 10 deg)."""
+    k_rho = 0.12
+    adapter = _adapter(oblique_radius=90.0, oblique_cone=math.radians(20.0), k_rho=k_rho,
+                       k_phi=0.2)
+    state = ImageState(rho_bar=20.0, alpha_bar=math.radians(-10.0), phi_bar=0.0, psi_bar=0.0)
+    command = ObjectCommand(v=1.0, omega=0.0, v_raw=1.0, omega_raw=0.0, limited=False,
+                            scale=1.0)
+    servo = ServoOutput(
+        active=True, converged=False, command=command, lyapunov=1.0,
+        geometry=ServoGeometry(state=state, centre=np.zeros(2), y_bar=np.array([0.0, 1.0])),
+    )
+    H = SCALE @ pose_matrix((0.0, 0.0, 0.0))
+    sel = _selection(H)
+    contacts = [sel.push.P_L - TIP_RADIUS * sel.normal_L, sel.push.P_R - TIP_RADIUS * sel.normal_R]
+    up = (0.0, 1.0)  # x_F = +y, y_F = -x for both tools
+    context, _ = _context(adapter, [(contacts[0], up), (contacts[1], up)], phase=Phase.PUSH,
+                          servo=servo)
+    speed = k_rho * 20.0 * SPEED_SCALE
+    v_W = speed * np.array([-math.sin(math.radians(10.0)), math.cos(math.radians(10.0))])
+    expected = [v_W[1], -v_W[0]]  # tool-frame components [along x_F, along y_F]
+    for i in (0, 1):
+        np.testing.assert_allclose(
+            adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2], expected, atol=1e-9
+        )
