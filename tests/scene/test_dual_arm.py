@@ -146,3 +146,64 @@ def test_diff_ik_tracks_a_planar_tip_velocity():
             iks[side].GetMyContextFromRoot(simulator.get_context())
         )
         assert status[1] > 0.99 and status[2] == 0.0  # fully achieved, in reach
+
+
+def _tip_at(scenario, p_W):
+    """Left-arm joint positions (rad) putting its tool frame at ``p_W``, finger vertical."""
+    from pydrake.math import RotationMatrix
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import Solve
+
+    plant, frame = arm_kinematics_plant(scenario.arms, object_height=0.1)
+    context = plant.CreateDefaultContext()
+    home = home_positions(scenario.arms, 0)
+    plant.SetPositions(context, home)
+    R_home = plant.CalcRelativeTransform(context, plant.world_frame(), frame).rotation()
+    p = np.asarray(p_W, float) - arm_base_poses(scenario.arms)[0]
+    ik = InverseKinematics(plant)
+    ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(), p - 1e-4, p + 1e-4)
+    ik.AddOrientationConstraint(plant.world_frame(), R_home, frame, RotationMatrix(), 1e-3)
+    ik.get_mutable_prog().AddQuadraticErrorCost(np.eye(7), home, ik.q())
+    ik.get_mutable_prog().SetInitialGuess(ik.q(), home)
+    result = Solve(ik.prog())
+    assert result.is_success()
+    return result.GetSolution(ik.q())
+
+
+def test_contact_probe_sees_an_arm_on_the_table_and_the_arms_crossing():
+    """The probe behind the closed-loop tests' "no arm contact" assertion does see them."""
+    from pushviz_drake.scene.dual_arm import geometry_categories
+    from pushviz_drake.systems.probe import ArmContactProbe
+
+    scenario = _scenario()
+    builder = DiagramBuilder()
+    scene = add_push_scene(builder, scenario, camera=False)
+    plant = scene.plant
+    probe = builder.AddSystem(
+        ArmContactProbe(categories=geometry_categories(plant, scene.scene_graph))
+    )
+    builder.Connect(plant.get_contact_results_output_port(), probe.GetInputPort("contact_results"))
+    for instance in scene.arm_instances:
+        builder.ExportInput(plant.get_desired_state_input_port(instance))
+    diagram = builder.Build()
+    # The plant's contact results are sampled at its steps: pose the arms, take one step
+    # (the arms' PD holds the posed joints) and read the probe.
+
+    def contacts_with(q_left):
+        simulator = Simulator(diagram)
+        context = simulator.get_mutable_context()
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        set_initial_state(plant, plant_context, scenario)
+        if q_left is not None:
+            plant.SetPositions(plant_context, scene.arm_instances[0], q_left)
+        for i, instance in enumerate(scene.arm_instances):
+            q = plant.GetPositions(plant_context, instance)
+            diagram.get_input_port(i).FixValue(context, np.concatenate([q, np.zeros(7)]))
+        simulator.AdvanceTo(scenario.time_step)
+        return probe.GetOutputPort("contacts").Eval(probe.GetMyContextFromRoot(context))
+
+    assert list(contacts_with(None)) == [0, 0, 0]
+    # The left finger's tip 1 cm into the table top.
+    assert contacts_with(_tip_at(scenario, [-0.2, -0.2, scenario.arms.tip_length / 2 - 0.01]))[1]
+    # The left finger over at the right one's place: the two tools collide.
+    assert contacts_with(_tip_at(scenario, [0.2, -0.26, 0.18]))[0] >= 1
