@@ -1,0 +1,122 @@
+"""The dual-arm system end to end: the paper's experiment (Sec. 6.3.2) and more starts, real
+contact physics, the same controller settings; judged against ground truth, with the arms'
+contacts and joint positions checked from the plant."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.diagram import run_scenario
+from pushviz_drake.scenario import Pose2d, load_scenario
+from pushviz_drake.scene.dual_arm import joint_limits
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: The approach (home -> standoff -> contact height -> contact) is over within this time (s).
+APPROACH_TIME_LIMIT = 10.0
+
+_CACHE: dict = {}
+
+
+def _run(key, scenario):
+    if key not in _CACHE:
+        _CACHE[key] = run_scenario(scenario)
+    return _CACHE[key]
+
+
+def _paper(mode: str):
+    scenario = load_scenario(EXAMPLES / "dual_arm_fig15.yaml")
+    scenario.mode = mode
+    return scenario
+
+
+def _assert_parks(result):
+    m, tol = result.metrics, result.scenario.success
+    assert m["final_position_error_m"] < tol.position_tolerance, m
+    assert m["final_yaw_error_deg"] < tol.yaw_tolerance_deg, m
+
+
+def _assert_arms_clean(result):
+    """No arm touched itself, the other arm, the torso, the table, or the object other than
+    with a finger tip, and no joint left its limits, at any plant step."""
+    assert result.arm_contacts is not None and len(result.arm_contacts) > 100
+    assert result.arm_contacts.max() == 0, result.arm_contacts.max(axis=0)
+    lower, upper = joint_limits()
+    q = result.arm_states[:, :, :7]
+    assert np.all(q >= lower) and np.all(q <= upper)
+    pushing = np.flatnonzero(result.column("phase") >= Phase.PUSH)
+    assert len(pushing) > 0 and result.times[pushing[0]] < APPROACH_TIME_LIMIT
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(400)
+def test_paper_experiment_parks_the_box_projected():
+    result = _run("paper_projected", _paper("projected"))
+    first = np.flatnonzero(result.column("active") > 0)[0]
+    # The paper's initial image state: rho_bar = 127 px, alpha_bar = -10 deg, phi_bar = 10 deg.
+    assert result.column("rho_bar")[first] == pytest.approx(127.0, abs=2.0)
+    assert np.degrees(result.column("alpha_bar")[first]) == pytest.approx(-10.0, abs=0.5)
+    assert np.degrees(result.column("phi_bar")[first]) == pytest.approx(10.0, abs=0.5)
+    _assert_parks(result)
+    _assert_arms_clean(result)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1500)
+def test_paper_experiment_parks_the_box_rendered():
+    """Rendered images through the OpenCV extractor while the arms hide part of the box (about
+    6 minutes of wall time on 2 cores: 110 s simulated at 25 frames per second)."""
+    result = _run("paper_rendered", _paper("rendered"))
+    assert result.scenario.mode == "rendered"
+    _assert_parks(result)
+    _assert_arms_clean(result)
+
+
+#: More starts (initial pose, target pose) with their first image state for this camera
+#: (rho_bar px, alpha_bar deg, phi_bar deg). Starts with |phi_bar| near 50 deg, e.g.
+#: ((0.02, -0.06, 25), (-0.02, 0.10, -20)) (96.7 px, 11.4, 48.9 deg), do not park yet: the
+#: arms reach about 0.3 m of the table's depth, and turning the box by 45 deg with forward
+#: pushes takes more travel than that leaves (measured: 7.5 deg of yaw left).
+STARTS = {
+    "straight": ((0.0, -0.07, 0.0), (0.0, 0.14, 0.0)),  # 121.5 px, 0, 0
+    "s_curve": ((0.05, -0.07, -10.0), (-0.03, 0.14, 5.0)),  # 131.7 px, -32.5, -14.9
+    "turn_left_20": ((-0.04, -0.07, -12.0), (0.02, 0.14, 8.0)),  # 127.4 px, 4.1, -22.6
+}
+
+
+def _start(name):
+    initial, target = STARTS[name]
+    scenario = copy.deepcopy(_paper("projected"))
+    scenario.name = name
+    scenario.object.initial_pose = Pose2d(*initial)
+    scenario.object.target_pose = Pose2d(*target)
+    return scenario
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(400)
+@pytest.mark.parametrize("name", sorted(STARTS))
+def test_more_starts_park_the_box_projected(name):
+    result = _run(name, _start(name))
+    _assert_parks(result)
+    _assert_arms_clean(result)
+
+
+#: A second camera: fx != fy and an off-centre principal point, same pose.
+SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(400)
+def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy():
+    scenario = _paper("projected")
+    scenario.name = "dual_arm_fig15_anisotropic"
+    scenario.camera.fx, scenario.camera.fy = SECOND_CAMERA["fx"], SECOND_CAMERA["fy"]
+    scenario.camera.cx, scenario.camera.cy = SECOND_CAMERA["cx"], SECOND_CAMERA["cy"]
+    result = _run("anisotropic", scenario)
+    _assert_parks(result)
+    _assert_arms_clean(result)
