@@ -57,3 +57,12 @@ def test_bad_scenario_is_a_one_line_error(tmp_path, capsys):
     unknown.write_text("colour: red\n")
     assert main(["run", str(unknown)]) == 2
     assert "colour" in capsys.readouterr().err
+
+
+def test_every_demo_has_its_scenario_file():
+    from pushviz_drake.cli import DEMOS, examples_dir
+
+    assert set(DEMOS) == {"khepera", "dual_arm"}
+    for name, file in DEMOS.items():
+        scenario = load_scenario(examples_dir() / file)
+        assert scenario.robots == name
