@@ -106,6 +106,21 @@ def test_more_starts_park_the_box_projected(name):
     _assert_arms_clean(result)
 
 
+#: The starts also run rendered (about 7 minutes of wall time each on 2 cores).
+RENDERED_STARTS = ("s_curve", "turn_left_20")
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1800)
+@pytest.mark.parametrize("name", RENDERED_STARTS)
+def test_more_starts_park_the_box_rendered(name):
+    scenario = _start(name)
+    scenario.mode = "rendered"
+    result = _run(f"{name}_rendered", scenario)
+    _assert_parks(result)
+    _assert_arms_clean(result)
+
+
 #: A second camera: fx != fy and an off-centre principal point, same pose.
 SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
 
