@@ -107,7 +107,7 @@ def test_more_starts_park_the_box_projected(name):
 
 
 #: The starts also run rendered (about 7 minutes of wall time each on 2 cores).
-RENDERED_STARTS = ("s_curve", "turn_left_20")
+RENDERED_STARTS = ("s_curve", "straight", "turn_left_20")
 
 
 @pytest.mark.slow
@@ -126,12 +126,13 @@ SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(400)
-def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy():
-    scenario = _paper("projected")
+@pytest.mark.timeout(1800)
+@pytest.mark.parametrize("mode", ["projected", "rendered"])
+def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy(mode):
+    scenario = _paper(mode)
     scenario.name = "dual_arm_fig15_anisotropic"
     scenario.camera.fx, scenario.camera.fy = SECOND_CAMERA["fx"], SECOND_CAMERA["fy"]
     scenario.camera.cx, scenario.camera.cy = SECOND_CAMERA["cx"], SECOND_CAMERA["cy"]
-    result = _run("anisotropic", scenario)
+    result = _run(f"anisotropic_{mode}", scenario)
     _assert_parks(result)
     _assert_arms_clean(result)
