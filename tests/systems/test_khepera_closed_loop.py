@@ -53,6 +53,9 @@ CAMERAS = {
     "oblique": dict(position=[1.1, -1.1, 0.9]),
 }
 
+#: A camera that sees the whole 2 x 1.5 m table, for the starts that need all of it.
+WHOLE_TABLE = dict(position=[0.0, -0.5, 1.7], fov_y_deg=65.0)
+
 #: More starts (projected mode): (initial pose, target pose, left and right robot start).
 STARTS = {
     "far_left": ((-0.45, 0.10, 108), (0.3, 0.1, 90), (-0.9, 0.35), (-0.9, -0.1)),
@@ -62,14 +65,23 @@ STARTS = {
     # The target lies behind the object as the examples push it: the other long face.
     "target_behind": ((0.4, 0.1, 95), (-0.3, 0.1, 90), (0.8, 0.3), (0.75, -0.2)),
     "target_behind_2": ((0.35, 0.25, 80), (-0.3, 0.1, 90), (0.85, 0.45), (0.8, 0.05)),
+    # |phi| >= 90 deg: a forward-only push turns at least depth / mu (0.54 m here, see
+    # core.selection), so these cross the table diagonally, under the whole-table camera.
+    "phi_minus_92": ((-0.56, 0.35, 1), (0.67, -0.26, 93), (-0.1, 0.68), (0.0, 0.45)),
+    "phi_plus_92": ((-0.56, -0.35, -1), (0.67, 0.26, -93), (0.0, -0.45), (-0.1, -0.68)),
 }
+#: The starts that need the whole table in view.
+WHOLE_TABLE_STARTS = {"phi_minus_92", "phi_plus_92", "phi_minus_95"}
 
 
-def _start(name: str):
-    initial, target, left, right = STARTS[name]
+def _start(name: str, initial=None, target=None, left=None, right=None, mode="projected"):
+    if initial is None:
+        initial, target, left, right = STARTS[name]
     scenario = copy.deepcopy(_paper("khepera_fig12"))
     scenario.name = name
-    scenario.mode = "projected"
+    scenario.mode = mode
+    if name in WHOLE_TABLE_STARTS:
+        scenario.camera = dataclasses.replace(scenario.camera, **WHOLE_TABLE)
     scenario.object.initial_pose = Pose2d(*initial)
     scenario.object.target_pose = Pose2d(*target)
     scenario.pushers.left_start = Pose2d(*left, 0.0)
@@ -129,6 +141,17 @@ def test_other_cameras_park_the_box_rendered(camera):
 @pytest.mark.parametrize("name", sorted(STARTS))
 def test_more_starts_park_the_box_projected(name):
     result = _run(name, _start(name))
+    _assert_parks(result)
+    _assert_clean_approach(result)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(RENDERED_TIMEOUT)
+def test_a_start_95_deg_off_parks_the_box_rendered():
+    scenario = _start(
+        "phi_minus_95", (-0.6, 0.33, 5), (0.6, -0.3, 100), (-0.2, 0.68), (0.0, 0.45), "rendered"
+    )
+    result = _run("phi_minus_95", scenario)
     _assert_parks(result)
     _assert_clean_approach(result)
 
