@@ -4,6 +4,8 @@ Subcommands:
 
 * ``pushviz run SCENARIO.yaml``: simulate a scenario; optional replay HTML, figure, JSON.
 * ``pushviz demo``: the paper's first Khepera experiment, outputs in a folder.
+* ``pushviz bench SUITE.yaml``: run a suite of scenarios in parallel workers (resumable) and
+  write per-scenario results, CSV/JSON tables and a summary figure.
 
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
@@ -327,6 +329,8 @@ def _cmd_run(args) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
         return _error(str(e))
+    if scenario.mode == "kinematic" and (args.meshcat or args.html):
+        return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
     from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
 
     meshcat = None
@@ -375,6 +379,69 @@ def _cmd_run(args) -> int:
     return 0 if m["success"] else 1
 
 
+def _add_bench(subparsers) -> None:
+    p = subparsers.add_parser(
+        "bench",
+        help="run a suite of scenarios in parallel and summarise success and errors",
+        description=(
+            "Run every scenario of SUITE.yaml (a list of scenario files or a seeded generator, "
+            "see pushviz_drake.evaluation.suite) in parallel workers. Each finished scenario "
+            "leaves OUT/results/NAME.json at once; Ctrl-C keeps them, and running again with "
+            "the same --out resumes. At the end: OUT/results.csv, OUT/results.json and "
+            "OUT/summary.png. Exit status 0 when every scenario succeeded, 1 when some did "
+            "not, 2 on bad input, 130 when interrupted."
+        ),
+        formatter_class=_DefaultsFormatter,
+    )
+    p.add_argument("suite", metavar="SUITE.yaml", help="suite file")
+    p.add_argument("--jobs", type=int, default=2, help="parallel workers")
+    p.add_argument("--mode", choices=("rendered", "projected", "kinematic"), default=None,
+                   help="run every scenario in this mode (default: each scenario's own)")
+    p.add_argument("--out", default=None, help="output folder (default: pushviz-out/SUITE)")
+    p.add_argument("--executor", choices=("process", "ray"), default="process",
+                   help="local worker processes, or Ray tasks")
+    p.add_argument("--ray-address", default=None,
+                   help="Ray cluster address (default: start a local Ray instance)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _cmd_bench(args) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    from pushviz_drake.evaluation.batch import run_batch, summarize  # noqa: PLC0415
+    from pushviz_drake.evaluation.suite import load_suite  # noqa: PLC0415
+    from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
+
+    try:
+        name, scenarios = load_suite(args.suite)
+        out = Path(args.out or f"pushviz-out/{name}")
+        if not args.quiet:
+            print(f"suite {name}: {len(scenarios)} scenarios, {args.jobs} "
+                  f"{'Ray task slots' if args.executor == 'ray' else 'workers'}, output in "
+                  f"{out}", file=sys.stderr, flush=True)
+        report = run_batch(scenarios, out, jobs=args.jobs, mode=args.mode,
+                           executor=args.executor, ray_address=args.ray_address,
+                           progress=not args.quiet)
+    except ScenarioError as e:
+        return _error(str(e))
+    s = summarize(report.records)
+    print(
+        f"{name}: {s['successes']}/{s['scenarios']} succeeded "
+        f"({100 * s['success_rate']:.1f} %), {s['could_not_run']} could not run; median "
+        f"final error {100 * s['median_position_error_m']:.2f} cm, "
+        f"{s['median_yaw_error_deg']:.2f} deg; median path / Dubins "
+        f"{s['median_path_ratio']:.2f}; {report.ran} run now, {report.skipped} resumed, "
+        f"{report.wall_time:.0f} s"
+    )
+    print(f"wrote {out / 'results.csv'}, {out / 'results.json'}, {out / 'summary.png'}")
+    if report.interrupted:
+        print(f"interrupted: {len(report.records)} of {len(scenarios)} results kept; run "
+              "the same command again to resume", file=sys.stderr)
+        return 130
+    return 0 if s["successes"] == s["scenarios"] else 1
+
+
 # --------------------------------------------------------------------------------------------
 # Entry point
 # --------------------------------------------------------------------------------------------
@@ -392,6 +459,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_check_gains(subparsers)
     _add_run(subparsers)
     _add_demo(subparsers)
+    _add_bench(subparsers)
     return parser
 
 

@@ -406,9 +406,15 @@ def run_scenario(
     """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
 
     ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
-    print a progress line on stderr.
+    print a progress line on stderr. ``mode: kinematic`` scenarios go to
+    :func:`pushviz_drake.kinematic_run.run_kinematic` (no diagram; ``meshcat`` unused).
     """
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
+
+    if scenario.mode == "kinematic":
+        from pushviz_drake.kinematic_run import run_kinematic  # noqa: PLC0415
+
+        return run_kinematic(scenario)
 
     wall_start = time.perf_counter()
     built = build_diagram(scenario, meshcat=meshcat)

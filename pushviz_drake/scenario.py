@@ -171,8 +171,9 @@ class Scenario:
     name: str = "scenario"
     #: "khepera" (two differential-drive bases).
     robots: str = "khepera"
-    #: "rendered" (RGB images + OpenCV) or "projected" (exact pinhole projection of the
-    #: markers, no rendering).
+    #: "rendered" (RGB images + OpenCV), "projected" (exact pinhole projection of the
+    #: markers, no rendering) or "kinematic" (the object as the unicycle (7), no contact
+    #: physics and no robots; see pushviz_drake.kinematic_run).
     mode: str = "rendered"
     object: ObjectConfig = field(default_factory=ObjectConfig)
     pushers: PusherConfig = field(default_factory=PusherConfig)
@@ -187,7 +188,7 @@ class Scenario:
 
 
 ROBOTS = ("khepera",)
-MODES = ("rendered", "projected")
+MODES = ("rendered", "projected", "kinematic")
 SHAPES = ("box", "polygon")
 
 

@@ -129,6 +129,7 @@ def simulate_kinematic(
     rho_tol_px: float = 1.0,
     phi_tol: float = math.radians(0.5),
     y_O=None,
+    terminal_radius: float = 0.0,
 ) -> KinematicResult:
     """Simulate the forward-only unicycle (7) under the image-based law (24)-(25).
 
@@ -149,6 +150,7 @@ def simulate_kinematic(
     |phi_bar| < phi_tol ("converged"); when the object no longer moves, i.e. v = 0 after the
     limits or it would move less than 1e-9 m and 1e-9 rad in a step ("stalled"); or at
     ``duration`` ("timeout"). ``y_O`` fixes the body direction and skips the selection (Sec. 4).
+    ``terminal_radius`` (px) is passed to :func:`servo_command`.
     """
     if not (dt > 0.0 and duration > 0.0 and speed_scale > 0.0):
         raise ValueError("dt, duration and speed_scale must be positive")
@@ -202,7 +204,9 @@ def simulate_kinematic(
                 r_left_x=float(r_img[0] @ x_axis),
                 r_right_x=float(r_img[1] @ x_axis),
             )
-        cmd = servo_command(state, gains, max_speed=max_speed, **limits)
+        cmd = servo_command(
+            state, gains, max_speed=max_speed, terminal_radius=terminal_radius, **limits
+        )
         poses.append(pose.copy())
         states.append((state.rho_bar, state.alpha_bar, state.phi_bar, state.psi_bar))
         vs.append(cmd.v)

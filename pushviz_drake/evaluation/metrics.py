@@ -6,6 +6,14 @@ import math
 
 import numpy as np
 
+from pushviz_drake.core.approach import Phase, edge_distances
+from pushviz_drake.core.dubins import dubins_length
+
+#: A pushing robot whose body is further than this (m) from the object has lost contact.
+CONTACT_GAP = 0.01
+#: Turning radius (m) used for the Dubins bound when the selection has none (pushes about G).
+MIN_DUBINS_RADIUS = 1e-3
+
 
 def wrap(angle):
     """Wrap to (-pi, pi]."""
@@ -28,6 +36,50 @@ def path_length(points) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
 
+def contact_loss_time(times, phases, object_poses, pusher_poses, footprint, radius) -> float:
+    """Seconds of the push phase during which a robot's body was more than CONTACT_GAP from
+    the object (ground truth; frames weighted by the sampling period)."""
+    times = np.asarray(times, dtype=float)
+    if len(times) < 2:
+        return 0.0
+    period = float(np.median(np.diff(times)))
+    lost = 0
+    for k in np.flatnonzero(np.asarray(phases) == Phase.PUSH):
+        x, y, yaw = object_poses[k]
+        c, s = math.cos(yaw), math.sin(yaw)
+        for pusher in pusher_poses[k]:
+            d = pusher[:2] - (x, y)
+            local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+            if float(edge_distances(footprint, local).min()) - radius > CONTACT_GAP:
+                lost += 1
+                break
+    return lost * period
+
+
+def body_point_path(object_poses, point) -> np.ndarray:
+    """(N, 2) world path of the body-fixed ``point`` (object frame, m) over (N, 3) poses."""
+    poses = np.asarray(object_poses, dtype=float)
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    offset = np.column_stack([c * point[0] - s * point[1], s * point[0] + c * point[1]])
+    return poses[:, :2] + offset
+
+
+def dubins_bound(start_pose, end_pose, selection) -> float:
+    """Shortest forward-only path (m) of the selection's reference point M (the point that
+    moves as the unicycle (7), see core.selection) from the object at ``start_pose`` to the
+    object at ``end_pose`` (x, y, yaw), heading along the motion direction y_O and turning
+    no tighter than the selection's sliding radius (at least MIN_DUBINS_RADIUS)."""
+    heading = math.atan2(selection.y_O[1], selection.y_O[0])
+    (start_M,), (end_M,) = (
+        body_point_path([pose], selection.reference) for pose in (start_pose, end_pose)
+    )
+    return dubins_length(
+        (*start_M, start_pose[2] + heading),
+        (*end_M, end_pose[2] + heading),
+        max(float(selection.sliding_radius), MIN_DUBINS_RADIUS),
+    )
+
+
 def run_metrics(result) -> dict:
     """The result JSON's metrics for one ``RunResult``."""
     s = result.scenario
@@ -39,6 +91,17 @@ def run_metrics(result) -> dict:
         position_error < s.success.position_tolerance
         and math.degrees(yaw_error) < s.success.yaw_tolerance_deg
     )
+    path = path_length(result.object_poses[:, :2])
+    dubins = reference_path = None
+    if result.selection is not None:
+        dubins = dubins_bound(result.object_poses[0], final, result.selection)
+        reference_path = path_length(
+            body_point_path(result.object_poses, result.selection.reference)
+        )
+    contact_loss = contact_loss_time(
+        result.times, result.column("phase"), result.object_poses, result.pusher_poses,
+        result.footprint, s.pushers.radius,
+    ) if result.footprint is not None else 0.0
     return {
         "name": s.name,
         "robots": s.robots,
@@ -49,7 +112,16 @@ def run_metrics(result) -> dict:
         "final_position_error_m": position_error,
         "final_yaw_error_deg": math.degrees(yaw_error),
         "converged_time_s": result.converged_time,
-        "object_path_length_m": path_length(result.object_poses[:, :2]),
+        "object_path_length_m": path,
+        # The path of the servo's reference point M, the shortest forward-only path of M
+        # from the start to where the object ended with the selection's turning radius
+        # (dubins_bound), and their ratio (>= 1 for a forward-only path that respects the
+        # radius; None without a selection). Direction and M: the last selection's. To the
+        # end pose, not the target: near the goal the bound to the exact target is a loop.
+        "reference_path_length_m": reference_path,
+        "dubins_length_m": dubins,
+        "path_ratio": reference_path / dubins if dubins else None,
+        "contact_loss_s": contact_loss,
         "sim_time_s": result.sim_time,
         "wall_time_s": result.wall_time,
         "frames": result.frames,
