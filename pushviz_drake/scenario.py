@@ -183,7 +183,7 @@ class Scenario:
     #: Simulated time limit (s).
     duration: float = 120.0
     #: Plant time step (s).
-    time_step: float = 0.005
+    time_step: float = 0.01
     random_seed: int = 0
 
 

@@ -35,9 +35,9 @@ solvers use only the dynamic one).
 
 Discrete solver
 ---------------
-``DiscreteContactApproximation.kLagged`` with the scenario's time step (5 ms by default): a
+``DiscreteContactApproximation.kLagged`` with the scenario's time step (10 ms by default): a
 convex SAP-family approximation with Hunt-Crossley dissipation that treats the stiff compliant
-contacts and the implicit PD drive servos implicitly, so nothing goes unstable at 5 ms.
+contacts and the implicit PD drive servos implicitly, so nothing goes unstable at 10 ms.
 Measured on the 3 s straight two-robot push of ``tests/scene/test_push_physics.py`` (2-core
 machine, CPU-time rates, simulated s per s): ``lagged`` 1.9x, box yaw 8e-6 deg, lateral drift
 3e-8 m; ``similar`` 1.7x, yaw 2.6e-3 deg, drift 8.5e-5 m; ``sap`` 1.9x, yaw 2.4e-3 deg, drift
@@ -45,7 +45,9 @@ machine, CPU-time rates, simulated s per s): ``lagged`` 1.9x, box yaw 8e-6 deg, 
 symmetric push symmetric best. With ``lagged``, 5 ms steps give the same trajectory (to
 1e-6 m) at ~4x real time, 1 ms steps ~1x; on the Fig. 12 closed loop 5 ms and 2 ms end at
 the same pose (0.5 cm, 0.007 deg from the target), 3.9x and 1.9x real time (projected mode).
-Quasi-static pushing at <= 10 cm/s needs no finer step.
+10 ms steps end the Fig. 12 and Fig. 13 closed loops at the same pose as 5 ms (0.49 cm;
+0.007 and 0.005 deg; convergence at 48.7 s in both) 1.75x faster, and every closed-loop
+test start parks with them. Quasi-static pushing at <= 10 cm/s needs no finer step.
 """
 
 from __future__ import annotations
