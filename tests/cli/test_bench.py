@@ -1,0 +1,139 @@
+"""pushviz bench end to end: a tiny projected suite through the CLI, interrupted and resumed;
+the Ray executor on a local instance; suite files and the generator."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pushviz_drake.cli import main
+from pushviz_drake.evaluation.batch import run_batch, summarize
+from pushviz_drake.evaluation.suite import load_suite
+from pushviz_drake.scenario import ScenarioError
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PAPER = [EXAMPLES / f"khepera_fig1{i}.yaml" for i in (2, 3, 4)]
+
+
+def _suite(tmp_path, name="tiny", files=PAPER):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(f"name: {name}\nscenarios: [{', '.join(str(f) for f in files)}]\n")
+    return path
+
+
+def _results(out):
+    return sorted((out / "results").glob("*.json"))
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
+    suite, out = _suite(tmp_path), tmp_path / "out"
+    command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
+               "--mode", "projected", "--out", str(out)]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 150
+    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    assert _results(out), "no scenario finished before the deadline"
+    os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    kept = _results(out)
+    assert 1 <= len(kept) < 3
+    first = {p.name: p.stat().st_mtime_ns for p in kept}
+    assert len((out / "results.csv").read_text().splitlines()) == 1 + len(kept)
+
+    # Rerun with the same --out: the finished ones are kept, the rest run.
+    assert main(["bench", str(suite), "--jobs", "2", "--mode", "projected", "--out",
+                 str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert f"{len(kept)} resumed" in printed and "3/3 succeeded" in printed
+    assert {p.name: p.stat().st_mtime_ns for p in _results(out) if p.name in first} == first
+    records = json.loads((out / "results.json").read_text())
+    assert [r["name"] for r in records] == ["khepera_fig12", "khepera_fig13", "khepera_fig14"]
+    for r in records:
+        assert r["mode"] == "projected" and r["success"], r
+        assert r["final_position_error_m"] < 0.02 and r["final_yaw_error_deg"] < 2.0
+        assert r["path_ratio"] >= 1.0 - 1e-3
+    assert (out / "summary.png").stat().st_size > 10_000
+
+    # A third run has nothing left to do.
+    assert main(["bench", str(suite), "--mode", "projected", "--out", str(out), "--quiet"]) == 0
+    assert "0 run now, 3 resumed" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_ray_executor_gives_the_process_pool_results(tmp_path):
+    ray = pytest.importorskip("ray", reason="Ray is not installed")
+    assert ray is not None
+    _, scenarios = load_suite(_suite(tmp_path))
+    local = run_batch(scenarios, tmp_path / "process", jobs=2, mode="kinematic",
+                      progress=False, summary=False)
+    remote = run_batch(scenarios, tmp_path / "ray", jobs=2, mode="kinematic", executor="ray",
+                       progress=False, summary=False)
+    assert len(remote.records) == 3 and remote.ran == 3
+    for a, b in zip(local.records, remote.records, strict=True):
+        a, b = dict(a), dict(b)
+        a.pop("wall_time_s")
+        b.pop("wall_time_s")
+        assert a == b
+
+
+def test_generated_suites_are_reproducible_and_runnable(tmp_path):
+    text = (f"name: gen\ngenerator:\n  base: {PAPER[0]}\n  count: 12\n  seed: 5\n"
+            "  yaw_error_deg: [-180, 180]\n")
+    (tmp_path / "gen.yaml").write_text(text)
+    name, first = load_suite(tmp_path / "gen.yaml")
+    _, second = load_suite(tmp_path / "gen.yaml")
+    assert name == "gen" and len(first) == 12
+    assert [s.object.initial_pose for s in first] == [s.object.initial_pose for s in second]
+    assert len({tuple(s.camera.position) for s in first}) == 12
+    assert all(s.camera.fx != s.camera.fy for s in first)
+    errors = [abs((s.object.initial_pose.yaw_deg - s.object.target_pose.yaw_deg + 180) % 360
+                  - 180) for s in first]
+    assert max(errors) > 90.0
+
+
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("name: x\n", "no scenarios"),
+        ("name: x\nscenarioz: []\n", "scenarioz"),
+        (f"name: x\nscenarios: [{PAPER[0]}, {PAPER[0]}]\n", "unique"),
+        ("name: x\ngenerator: {count: 3}\n", "generator.base"),
+    ],
+)
+def test_bad_suites_are_one_line_errors(tmp_path, capsys, text, problem):
+    (tmp_path / "bad.yaml").write_text(text)
+    with pytest.raises(ScenarioError, match=problem):
+        load_suite(tmp_path / "bad.yaml")
+    assert main(["bench", str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and problem in err[0]
+
+
+def test_summary_of_hand_made_records():
+    records = [
+        {"success": True, "termination": "converged", "final_position_error_m": 0.01,
+         "final_yaw_error_deg": 0.5, "path_ratio": 1.2, "reselections": 0},
+        {"success": False, "termination": "stopped", "final_position_error_m": 0.30,
+         "final_yaw_error_deg": 20.0, "path_ratio": 3.0, "reselections": 3},
+        {"success": True, "termination": "converged", "final_position_error_m": 0.02,
+         "final_yaw_error_deg": 1.5, "path_ratio": 1.0, "reselections": 1},
+        {"success": False, "termination": "error", "error": "object.initial_pose: ..."},
+    ]
+    s = summarize(records)
+    assert s["scenarios"] == 4 and s["successes"] == 2 and s["success_rate"] == 0.5
+    assert s["could_not_run"] == 1 and s["stalled_or_stopped"] == 1
+    assert s["median_position_error_m"] == pytest.approx(0.02)
+    assert s["median_yaw_error_deg"] == pytest.approx(1.5)
+    assert s["median_path_ratio"] == pytest.approx(1.1)  # successful runs only
