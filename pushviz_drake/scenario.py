@@ -11,6 +11,8 @@ points) only.
 
 
 import dataclasses
+import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -199,7 +201,8 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path))
     except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
-        raise ScenarioError(f"{path}: {_schema_message(e)}") from None
+        text = path.read_text(encoding="utf-8", errors="replace")
+        raise ScenarioError(f"{path}: {_schema_message(e, text)}") from None
     if scenario.object.target_image:
         image = Path(scenario.object.target_image)
         if not image.is_absolute():
@@ -213,14 +216,26 @@ def load_scenario_text(text: str) -> Scenario:
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:
-        raise ScenarioError(_schema_message(e)) from None
+        raise ScenarioError(_schema_message(e, text)) from None
     validate_scenario(scenario)
     return scenario
 
 
-def _schema_message(error: Exception) -> str:
-    """One line from a yaml_load_typed failure (some carry no text, e.g. a section given as a
-    scalar such as ``object: ""``)."""
+def _schema_message(error: Exception, text: str) -> str:
+    """One line for a yaml_load_typed failure: ``field.path: problem`` when the document parses
+    as YAML and :func:`_schema_problem` finds the offending field, else the parser's message
+    (malformed YAML: it gives the line and column), else a generic text (some failures carry
+    none)."""
+    import yaml  # noqa: PLC0415 (PyYAML, which pydrake's yaml_load_typed uses)
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        data = _UNPARSED
+    if data is not _UNPARSED:
+        problem = _schema_problem(data, Scenario, "")
+        if problem:
+            return problem
     message = " ".join(str(error).split())
     return message or (
         f"does not match the scenario schema ({type(error).__name__}; a section such as "
@@ -228,13 +243,121 @@ def _schema_message(error: Exception) -> str:
     )
 
 
+_UNPARSED = object()
+
+
+def _short(value) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _schema_problem(data, schema, path: str) -> str | None:
+    """The first field of ``data`` (parsed YAML) that does not fit ``schema`` (a dataclass or
+    a field type), as ``path: problem``; None when nothing is found."""
+    where = path or "the scenario"
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping of fields, got {_short(data)}"
+        hints = typing.get_type_hints(schema)
+        names = [f.name for f in dataclasses.fields(schema)]
+        for key in data:
+            if key not in names:
+                return (f"{path + '.' if path else ''}{key}: unknown field (known: "
+                        f"{', '.join(names)})")
+        for key, value in data.items():
+            problem = _schema_problem(value, hints[key], f"{path + '.' if path else ''}{key}")
+            if problem:
+                return problem
+        return None
+    if typing.get_origin(schema) is list:
+        if not isinstance(data, list):
+            return f"{where}: expected a list, got {_short(data)}"
+        (item,) = typing.get_args(schema)
+        for i, value in enumerate(data):
+            problem = _schema_problem(value, item, f"{path}[{i}]")
+            if problem:
+                return problem
+        return None
+    if schema is float:
+        ok = isinstance(data, int | float) and not isinstance(data, bool)
+        return None if ok else f"{where}: expected a number, got {_short(data)}"
+    if schema is int:
+        ok = (isinstance(data, int) and not isinstance(data, bool)) or (
+            isinstance(data, float) and data.is_integer())
+        return None if ok else f"{where}: expected an integer, got {_short(data)}"
+    if schema is bool:
+        return None if isinstance(data, bool) else \
+            f"{where}: expected true or false, got {_short(data)}"
+    if schema is str:
+        return None if isinstance(data, str) else f"{where}: expected a string, got {_short(data)}"
+    return None
+
+
 def _require(condition: bool, name: str, problem: str) -> None:
     if not condition:
         raise ScenarioError(f"{name}: {problem}")
 
 
+def _non_finite_field(value, path: str) -> str | None:
+    """The first float field under ``value`` (a dataclass tree) that is NaN or infinite."""
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            found = _non_finite_field(getattr(value, f.name), f"{path + '.' if path else ''}"
+                                      f"{f.name}")
+            if found:
+                return found
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            found = _non_finite_field(item, f"{path}[{i}]")
+            if found:
+                return found
+    elif isinstance(value, float) and not math.isfinite(value):
+        return path
+    return None
+
+
+def _check_footprint_on_table(s: Scenario) -> None:
+    """The object's footprint (a simple convex polygon) lies on the table top at its initial
+    and target pose."""
+    from pushviz_drake.scene.object_model import footprint_vertices  # noqa: PLC0415
+    from pushviz_drake.scene.table import TABLE_SIZE  # noqa: PLC0415
+
+    o = s.object
+    try:
+        footprint = footprint_vertices(o)
+    except ValueError as e:  # zero area (e.g. a self-intersecting "bow tie"), non-convex
+        message = str(e)
+        raise ScenarioError(
+            message if message.startswith("object.") else
+            f"object.vertices: {message}: the footprint must be a simple convex polygon"
+        ) from None
+    half_x, half_y = 0.5 * TABLE_SIZE[0], 0.5 * TABLE_SIZE[1]
+    for name in ("initial_pose", "target_pose"):
+        if name == "target_pose" and o.target_image:
+            continue  # the target image defines the task; target_pose only scores the run
+        pose = getattr(o, name)
+        c, si = math.cos(math.radians(pose.yaw_deg)), math.sin(math.radians(pose.yaw_deg))
+        x = pose.x + c * footprint[:, 0] - si * footprint[:, 1]
+        y = pose.y + si * footprint[:, 0] + c * footprint[:, 1]
+        _require(
+            bool((abs(x) <= half_x).all() and (abs(y) <= half_y).all()),
+            f"object.{name}",
+            f"the object's footprint does not fit on the {TABLE_SIZE[0]:g} x {TABLE_SIZE[1]:g} m "
+            f"table (it spans x [{x.min():.3g}, {x.max():.3g}] m, y [{y.min():.3g}, "
+            f"{y.max():.3g}] m; the table top is |x| <= {half_x:g}, |y| <= {half_y:g})",
+        )
+
+
 def validate_scenario(s: Scenario) -> None:
-    """Check values the schema cannot express. Raises ScenarioError naming the field."""
+    """Check values the schema cannot express. Raises ScenarioError naming the field.
+
+    Besides the per-field ranges: every number must be finite, a polygon footprint must be a
+    simple convex polygon, the footprint must lie on the table top at the initial and target
+    pose, and a ``target_image`` file must exist. The camera view of the start layout is checked
+    when the diagram is built (:func:`pushviz_drake.diagram.check_layout`).
+    """
+    non_finite = _non_finite_field(s, "")
+    _require(non_finite is None, str(non_finite), "must be a finite number")
     _require(s.robots in ROBOTS, "robots", f"must be one of {ROBOTS}, got {s.robots!r}")
     _require(s.mode in MODES, "mode", f"must be one of {MODES}, got {s.mode!r}")
     o = s.object
@@ -283,6 +406,10 @@ def validate_scenario(s: Scenario) -> None:
     _require(0 < s.time_step <= 0.01, "time_step", "must be in (0, 0.01]")
     _require(s.success.position_tolerance > 0, "success.position_tolerance", "must be positive")
     _require(s.success.yaw_tolerance_deg > 0, "success.yaw_tolerance_deg", "must be positive")
+    _check_footprint_on_table(s)
+    if o.target_image:
+        _require(Path(o.target_image).is_file(), "object.target_image",
+                 f"no such file: {o.target_image}")
 
 
 def replace(s: Scenario, **changes) -> Scenario:
