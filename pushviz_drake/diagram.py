@@ -64,23 +64,37 @@ def pinhole_camera(scenario: Scenario) -> PinholeCamera:
 
 
 def load_rgb(path: str | Path) -> np.ndarray:
-    """An RGB uint8 image from a PNG/JPEG file."""
+    """An RGB uint8 image from a PNG/JPEG file. Raises TargetImageError (naming
+    ``object.target_image``) when the file cannot be read or decoded."""
     import cv2  # noqa: PLC0415
 
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    try:
+        data = np.fromfile(str(path), dtype=np.uint8)
+    except OSError as e:
+        raise TargetImageError(f"object.target_image: cannot read {path} ({e.strerror})") from None
+    # imdecode, unlike imread, fails without printing an OpenCV warning.
+    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
     if bgr is None:
-        raise TargetImageError(f"{path}: cannot read the target image")
+        raise TargetImageError(f"object.target_image: {path} is not a readable image file")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
 def target_image(scenario: Scenario) -> np.ndarray:
     """The task as the paper defines it: an image of the object at its target pose.
 
-    Read from ``object.target_image`` when given, else rendered from ``object.target_pose``
-    with the pushers out of the scene.
+    Read from ``object.target_image`` when given (it must have the camera's width and height),
+    else rendered from ``object.target_pose`` with the pushers out of the scene.
     """
     if scenario.object.target_image:
-        return load_rgb(scenario.object.target_image)
+        image = load_rgb(scenario.object.target_image)
+        c = scenario.camera
+        if image.shape[:2] != (c.height, c.width):
+            raise TargetImageError(
+                f"object.target_image: {scenario.object.target_image} is "
+                f"{image.shape[1]} x {image.shape[0]} px, the camera's images are "
+                f"{c.width} x {c.height} px"
+            )
+        return image
     return render_image(scenario, object_pose=scenario.object.target_pose, pushers=False)
 
 
@@ -119,8 +133,15 @@ def target_features(
             footprint=scene.footprint,
         )
     if not features.valid:
-        where = scenario.object.target_image or "the rendered target image"
-        raise TargetImageError(f"{where}: no object detected (are its markers in view?)")
+        if scenario.object.target_image:
+            raise TargetImageError(
+                f"object.target_image: no object detected in {scenario.object.target_image} "
+                "(its top-face markers must be visible)"
+            )
+        raise TargetImageError(
+            "object.target_pose: no object detected in the rendered target image (are its "
+            "markers in view?)"
+        )
     return features, image
 
 
