@@ -258,6 +258,13 @@ def _add_run(subparsers) -> None:
             "truth only scores the run) and write the requested outputs. Exit status 0 when the "
             "run meets the scenario's success tolerances, 1 when it does not, 2 on bad input."
         ),
+        epilog=(
+            "Bad input (a malformed or invalid scenario, a layout the camera cannot see, a "
+            "target image without the object, an unwritable output path) is one line "
+            "'pushviz: error: FIELD: problem' on stderr, exit status 2, and no output file. "
+            "Outputs are written to temporary names and renamed into place only when all of "
+            "them are complete."
+        ),
         formatter_class=_DefaultsFormatter,
     )
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
@@ -317,32 +324,123 @@ def _cmd_demo(args) -> int:
     return status
 
 
+class _Outputs:
+    """The run's output files, checked before the run and written all or nothing.
+
+    Each file is written to a hidden temporary name beside its target (same suffix, so that
+    the writers pick the format), and all are renamed into place only once every one is
+    complete; on any failure the temporaries (and folders made for them) are removed.
+    """
+
+    def __init__(self, requested: dict[str, str | None]) -> None:
+        import os  # noqa: PLC0415
+        from pathlib import Path  # noqa: PLC0415
+
+        self._paths = {option: Path(p) for option, p in requested.items() if p}
+        self._temps: dict[str, Path] = {}
+        self._made_dirs: list[Path] = []
+        seen: dict[Path, str] = {}
+        for option, path in self._paths.items():
+            resolved = path.resolve()
+            if resolved in seen:
+                raise _InputError(f"{seen[resolved]} and {option}: the same file {path}")
+            seen[resolved] = option
+            if path.is_dir():
+                raise _InputError(f"{option}: {path} is a folder")
+            ancestor = resolved.parent
+            while not ancestor.exists():
+                ancestor = ancestor.parent
+            if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+                raise _InputError(f"{option}: cannot write {path} ({ancestor} is not a "
+                                  "writable folder)")
+
+    def temp(self, option: str):
+        """The temporary path to write ``option``'s file to (its folders are created)."""
+        import os  # noqa: PLC0415
+
+        path = self._paths[option]
+        missing = []
+        parent = path.parent
+        while not parent.exists():
+            missing.append(parent)
+            parent = parent.parent
+        for folder in reversed(missing):
+            folder.mkdir()
+            self._made_dirs.append(folder)
+        temp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
+        self._temps[option] = temp
+        return temp
+
+    def commit(self) -> list:
+        """Rename every temporary into place; return the final paths."""
+        import os  # noqa: PLC0415
+
+        for option, temp in self._temps.items():
+            os.replace(temp, self._paths[option])
+        self._temps.clear()
+        self._made_dirs.clear()
+        return list(self._paths.values())
+
+    def discard(self) -> None:
+        """Remove what was written (nothing after :meth:`commit`)."""
+        for temp in self._temps.values():
+            temp.unlink(missing_ok=True)
+        for folder in reversed(self._made_dirs):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        self._temps.clear()
+        self._made_dirs.clear()
+
+
+def _new_meshcat(*, announce: bool):
+    """A Meshcat server; Drake's "listening" log line is shown only with ``announce``."""
+    import logging  # noqa: PLC0415
+
+    from pydrake.geometry import Meshcat  # noqa: PLC0415
+
+    logger = logging.getLogger("drake")
+    level = logger.level
+    if not announce:
+        logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        logger.setLevel(level)
+
+
 def _cmd_run(args) -> int:
+    """``pushviz run``: load and check everything, simulate, write the outputs atomically.
+
+    Exit status 0 / 1 (the run's success), 2 on bad input: one line on stderr and no output
+    file (see :class:`_Outputs`).
+    """
     import json  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
 
     from pushviz_drake.scenario import ScenarioError, load_scenario  # noqa: PLC0415
 
     try:
         scenario = load_scenario(args.scenario)
-    except ScenarioError as e:
+        outputs = _Outputs({"--html": args.html, "--plot": args.plot, "--json": args.json})
+    except (ScenarioError, _InputError) as e:
         return _error(str(e))
     from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
 
+    def before_simulation():  # once every input check has passed
+        if not args.quiet:
+            print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
+                  f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)
+
     meshcat = None
     if args.meshcat or args.html:
-        from pydrake.geometry import Meshcat  # noqa: PLC0415
-
-        meshcat = Meshcat()
+        meshcat = _new_meshcat(announce=args.meshcat)
         if args.meshcat:
             print(f"Meshcat: {meshcat.web_url()}", flush=True)
-    if not args.quiet:
-        print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
-              f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)
     try:
         result = run_scenario(scenario, meshcat=meshcat, record=bool(args.html),
-                              progress=not args.quiet)
-    except (TargetImageError, ValueError) as e:
+                              progress=not args.quiet, before_simulation=before_simulation)
+    except (TargetImageError, ValueError) as e:  # ScenarioError is a ValueError
         return _error(str(e))
     m = result.metrics
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
@@ -352,23 +450,27 @@ def _cmd_run(args) -> int:
         f"{m['final_yaw_error_deg']:.2f} deg, converged at {converged} s, "
         f"{m['sim_time_s']:.1f} s simulated in {m['wall_time_s']:.1f} s"
     )
-    if meshcat is not None:
-        from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
+    try:
+        if meshcat is not None:
+            from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
 
-        add_traces(meshcat, result)
-        if args.html:
-            print(f"wrote {write_replay_html(meshcat, args.html)}")
-    if args.plot:
-        from pushviz_drake.diagram import initial_image  # noqa: PLC0415
-        from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
+            add_traces(meshcat, result)
+            if args.html:
+                write_replay_html(meshcat, outputs.temp("--html"))
+        if args.plot:
+            from pushviz_drake.diagram import initial_image  # noqa: PLC0415
+            from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
 
-        path = plot_run(result, args.plot, footprint=result.footprint,
-                        initial_image=initial_image(scenario))
-        print(f"wrote {path}")
-    if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(m, indent=2) + "\n", encoding="utf-8")
+            plot_run(result, outputs.temp("--plot"), footprint=result.footprint,
+                     initial_image=initial_image(scenario))
+        if args.json:
+            outputs.temp("--json").write_text(json.dumps(m, indent=2) + "\n", encoding="utf-8")
+        written = outputs.commit()
+    except OSError as e:
+        return _error(f"writing the outputs: {' '.join(str(e).split())}")
+    finally:
+        outputs.discard()
+    for path in written:
         print(f"wrote {path}")
     if args.meshcat:
         input("Meshcat is still serving; press Enter to quit. ")

@@ -422,17 +422,27 @@ class _Progress:
 
 
 def run_scenario(
-    scenario: Scenario, *, meshcat=None, record: bool = False, progress: bool = False
+    scenario: Scenario,
+    *,
+    meshcat=None,
+    record: bool = False,
+    progress: bool = False,
+    before_simulation=None,
 ) -> RunResult:
     """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
 
     ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
-    print a progress line on stderr.
+    print a progress line on stderr. ``before_simulation``: called without arguments once the
+    diagram is built (the layout and the target image have passed their checks), before the
+    first step. Raises ScenarioError (layout) or TargetImageError (target image) before
+    simulating anything.
     """
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
 
     wall_start = time.perf_counter()
     built = build_diagram(scenario, meshcat=meshcat)
+    if before_simulation is not None:
+        before_simulation()
     diagram = built.diagram
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
