@@ -260,15 +260,21 @@ def _add_run(subparsers) -> None:
         ),
         epilog=(
             "Bad input (a malformed or invalid scenario, a layout the camera cannot see, a "
-            "target image without the object, an unwritable output path) is one line "
-            "'pushviz: error: FIELD: problem' on stderr, exit status 2, and no output file. "
-            "Outputs are written to temporary names and renamed into place only when all of "
-            "them are complete."
+            "target image without the object, an unwritable output path, gains failing the "
+            "stability conditions with --strict-gains) is one line 'pushviz: error: FIELD: "
+            "problem' on stderr, exit status 2, and no output file. Outputs are written to "
+            "temporary names and renamed into place only when all of them are complete. "
+            "Before simulating, the gains are checked against (9)-(11), (26), (29), (45), (46) "
+            "along the closed-loop run from the initial to the target pose; failing conditions "
+            "are a warning (see pushviz_drake.evaluation.gain_check)."
         ),
         formatter_class=_DefaultsFormatter,
     )
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
     _add_output_options(p)
+    p.add_argument("--strict-gains", action="store_true",
+                   help="make gains that fail the stability conditions an error (as the "
+                   "scenario's controller.strict_gains: true); default: a warning")
     p.set_defaults(func=_cmd_run)
 
 
@@ -426,8 +432,18 @@ def _cmd_run(args) -> int:
     except (ScenarioError, _InputError) as e:
         return _error(str(e))
     from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
+    from pushviz_drake.evaluation.gain_check import check_scenario_gains  # noqa: PLC0415
+
+    gain_check = check_scenario_gains(scenario)
+    if not gain_check.ok and (getattr(args, "strict_gains", False)
+                              or scenario.controller.strict_gains):
+        source = "--strict-gains" if getattr(args, "strict_gains", False) else \
+            "controller.strict_gains"
+        return _error(f"controller.k_rho/k_alpha/k_phi ({source}): {gain_check.summary()}")
 
     def before_simulation():  # once every input check has passed
+        if not gain_check.ok:
+            print(f"{PROG}: warning: {gain_check.summary()}", file=sys.stderr, flush=True)
         if not args.quiet:
             print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
                   f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)

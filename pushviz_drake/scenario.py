@@ -156,6 +156,11 @@ class ControllerConfig:
     lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
+    #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),
+    #: (46) for the scenario's camera and task before simulating (see
+    #: :mod:`pushviz_drake.evaluation.gain_check`) and warns about each failing one; true makes
+    #: a failing condition an error (exit status 2, nothing simulated or written).
+    strict_gains: bool = False
 
 
 @dataclass
