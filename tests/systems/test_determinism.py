@@ -1,4 +1,4 @@
-"""The same scenario gives the same run, bit for bit, in projected mode."""
+"""The same scenario gives the same run, bit for bit, in projected and in rendered mode."""
 
 from __future__ import annotations
 
@@ -34,3 +34,39 @@ def test_projected_runs_repeat_exactly():
     }
     # The box has been pushed (the comparison covers contact, not only the approach).
     assert np.linalg.norm(first.object_poses[-1, :2] - first.object_poses[0, :2]) > 0.05
+
+
+#: Simulated seconds of the rendered runs: the approach and the first contact with the box.
+RENDERED_DURATION = 8.0
+
+
+@pytest.mark.timeout(180)
+def test_rendered_runs_repeat_exactly_across_processes(tmp_path):
+    """Two ``pushviz run`` processes on the Fig. 12 example in rendered mode (VTK images and
+    OpenCV features) write the same result JSON, bit for bit (the wall time aside): rendering,
+    extraction and the simulation are deterministic on one machine and library build."""
+    import json
+    import subprocess
+    import sys
+
+    text = (EXAMPLES / "khepera_fig12.yaml").read_text()
+    assert "mode: rendered" in text
+    scenario = tmp_path / "fig12_short.yaml"
+    scenario.write_text(text.replace("duration: 90", f"duration: {RENDERED_DURATION:g}"))
+
+    def run(index):
+        out = tmp_path / f"result{index}.json"
+        subprocess.run(
+            [sys.executable, "-m", "pushviz_drake.cli", "run", str(scenario), "--json",
+             str(out), "--quiet"],
+            check=False, capture_output=True, timeout=150,
+        )
+        result = json.loads(out.read_text())
+        result.pop("wall_time_s")
+        return result
+
+    first, second = run(1), run(2)
+    assert first == second
+    assert first["mode"] == "rendered" and first["sim_time_s"] == pytest.approx(RENDERED_DURATION)
+    # The box has been reached and pushed, so the comparison covers contact.
+    assert first["object_path_length_m"] > 0.05
