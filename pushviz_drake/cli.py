@@ -3,13 +3,18 @@
 Subcommands:
 
 * ``pushviz run SCENARIO.yaml``: simulate a scenario; optional replay HTML, figure, JSON.
+  Bad input is one line ``pushviz: error: FIELD: problem``, exit status 2 and no output file
+  (outputs are written to temporary names and renamed once all are complete); gains failing
+  the stability conditions are a warning, or with ``--strict-gains`` an error
+  (:mod:`pushviz_drake.evaluation.gain_check`).
 * ``pushviz demo``: the paper's first Khepera experiment, outputs in a folder.
 
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
   table (see :mod:`pushviz_drake.core.stability`). Defaults: the paper's Sec. 3.5 scenario.
 
-Exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid input.
+check-gains exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid
+input.
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
 ``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in

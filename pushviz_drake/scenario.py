@@ -235,7 +235,7 @@ def _schema_message(error: Exception, text: str) -> str:
 
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError:
+    except Exception:  # noqa: BLE001 (YAMLError, or e.g. ValueError for a bad timestamp)
         data = _UNPARSED
     if data is not _UNPARSED:
         problem = _schema_problem(data, Scenario, "")
@@ -254,6 +254,14 @@ _UNPARSED = object()
 def _short(value) -> str:
     text = " ".join(repr(value).split())
     return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _converts(kind, text: str) -> bool:
+    try:
+        kind(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _schema_problem(data, schema, path: str) -> str | None:
@@ -283,12 +291,14 @@ def _schema_problem(data, schema, path: str) -> str | None:
             if problem:
                 return problem
         return None
-    if schema is float:
-        ok = isinstance(data, int | float) and not isinstance(data, bool)
+    if schema is float:  # yaml_load_typed also takes text that float() reads, e.g. 1e3
+        ok = isinstance(data, int | float) and not isinstance(data, bool) or (
+            isinstance(data, str) and _converts(float, data))
         return None if ok else f"{where}: expected a number, got {_short(data)}"
     if schema is int:
         ok = (isinstance(data, int) and not isinstance(data, bool)) or (
-            isinstance(data, float) and data.is_integer())
+            isinstance(data, float) and data.is_integer()) or (
+            isinstance(data, str) and _converts(int, data))
         return None if ok else f"{where}: expected an integer, got {_short(data)}"
     if schema is bool:
         return None if isinstance(data, bool) else \
