@@ -405,16 +405,16 @@ class _Outputs:
         self._made_dirs.clear()
 
 
-def _new_meshcat(*, announce: bool):
-    """A Meshcat server; Drake's "listening" log line is shown only with ``announce``."""
+def _new_meshcat():
+    """A Meshcat server, without Drake's "listening" log line on stderr (``--meshcat`` prints
+    the URL on stdout), so that an input error found later is still the only stderr line."""
     import logging  # noqa: PLC0415
 
     from pydrake.geometry import Meshcat  # noqa: PLC0415
 
     logger = logging.getLogger("drake")
     level = logger.level
-    if not announce:
-        logger.setLevel(logging.WARNING)
+    logger.setLevel(logging.WARNING)
     try:
         return Meshcat()
     finally:
@@ -455,7 +455,7 @@ def _cmd_run(args) -> int:
 
     meshcat = None
     if args.meshcat or args.html:
-        meshcat = _new_meshcat(announce=args.meshcat)
+        meshcat = _new_meshcat()
         if args.meshcat:
             print(f"Meshcat: {meshcat.web_url()}", flush=True)
     try:
