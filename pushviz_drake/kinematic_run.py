@@ -34,9 +34,10 @@ def _compose(pose, point) -> np.ndarray:
     return (pose_matrix(pose) @ np.array([point[0], point[1], 1.0]))[:2]
 
 
-def run_kinematic(scenario: Scenario):
+def run_kinematic(scenario: Scenario, *, before_simulation=None):
     """Simulate ``scenario`` in kinematic mode; returns a :class:`~pushviz_drake.diagram.RunResult`
-    with the same metrics as the physical modes."""
+    with the same metrics as the physical modes. ``before_simulation``: as for
+    :func:`~pushviz_drake.diagram.run_scenario`."""
     from pushviz_drake.diagram import (  # noqa: PLC0415
         RunResult,
         check_layout,
@@ -76,6 +77,8 @@ def run_kinematic(scenario: Scenario):
         directions=k.directions,
         pusher_radius=p.radius,
     )
+    if before_simulation is not None:
+        before_simulation()
     # The unicycle's body origin is the servo's reference point M (see select_task).
     ref = selection.reference
     start_M = np.array([*_compose(start, ref), start[2]])
