@@ -54,3 +54,25 @@ def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     result = run_scenario(scenario)
     rho = result.column("rho_bar")[list(np.round(result.times, 6)).index(1.0)]
     assert rho_by_hand == pytest.approx(rho, abs=0.05)
+
+
+def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("paper_fig7", EXAMPLES / "paper_fig7.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = tmp_path / "fig7.png"
+    results = module.main(["--out", str(out)])
+    assert out.stat().st_size > 20_000
+    printed = capsys.readouterr().out
+    assert printed.count("converged") >= 5 and "Dubins" in printed
+    # Rows (a) and (b), the chosen direction, park from 0 and 90 deg, in either camera.
+    for row in (0, 1):
+        for column in (0, 1):
+            r = results[(row, column)]
+            assert r.converged and r.position_error < 0.02, (row, column)
+            assert abs(math.degrees(r.yaw_error)) < 2.0
+    # Row (c): the arbitrary direction takes a longer path from 0 deg and does not park from
+    # 90 deg.
+    straight = module.path_length(results[(0, 0)].poses[:, :2])
+    assert module.path_length(results[(2, 0)].poses[:, :2]) > 1.1 * straight
+    assert not results[(2, 1)].converged
