@@ -38,10 +38,15 @@ from pushviz_drake.systems.controller import (
     VisualServoController,
 )
 from pushviz_drake.systems.features import CameraFeatureExtractor, ProjectedFeatureSource
-from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY, KheperaPusherAdapter
+from pushviz_drake.systems.khepera import (
+    KHEPERA_TELEMETRY,
+    STOP_REASONS,
+    KheperaPusherAdapter,
+)
 from pushviz_drake.systems.probe import GroundTruthProbe
 
-#: Simulated time the run goes on after the servo has converged (robots stopped, settling).
+#: Simulated time the run goes on after the servo has converged or the robots were halted
+#: (robots stopped, settling; the logs show them at rest).
 SETTLE_TIME = 1.0
 
 
@@ -282,7 +287,12 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
                 pusher_layouts=scene.pusher_layouts,
             )
         )
-        builder.Connect(scene.camera.color_image_output_port(), source.GetInputPort("color_image"))
+        image = scene.camera.color_image_output_port()
+        if scenario.faults.image_faults:
+            image_faults = builder.AddSystem(_image_faults(scenario))
+            builder.Connect(image, image_faults.get_input_port())
+            image = image_faults.get_output_port()
+        builder.Connect(image, source.GetInputPort("color_image"))
     else:
         source = builder.AddSystem(
             ProjectedFeatureSource(
@@ -305,6 +315,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         for system in controller_side(scenario, target=target, footprint=scene.footprint)
     )
     features = source.GetOutputPort("features")
+    f = scenario.faults
+    if f.feature_faults or (f.occluder_width_px > 0 and not rendered):
+        feature_faults = builder.AddSystem(_feature_faults(scenario, scene, rendered))
+        builder.Connect(features, feature_faults.get_input_port())
+        features = feature_faults.get_output_port()
     builder.Connect(features, selector.GetInputPort("features"))
     builder.Connect(features, controller.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), controller.GetInputPort("selection"))
@@ -312,8 +327,20 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(controller.GetOutputPort("servo"), adapter.GetInputPort("servo"))
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
-    for i, port in enumerate(scene.wheel_speed_ports):
-        builder.Connect(adapter.GetOutputPort(f"wheel_speeds_{i}"), port)
+    wheels = [adapter.GetOutputPort(f"wheel_speeds_{i}") for i in (0, 1)]
+    if f.contact_loss_robot >= 0 and f.contact_loss_duration > 0:
+        from pushviz_drake.systems.faults import WheelFaults  # noqa: PLC0415
+
+        wheel_faults = builder.AddSystem(WheelFaults(
+            robot=f.contact_loss_robot, start=f.contact_loss_start,
+            duration=f.contact_loss_duration, speed=f.contact_loss_speed,
+            wheel_radius=scenario.pushers.wheel_radius,
+        ))
+        for i in (0, 1):
+            builder.Connect(wheels[i], wheel_faults.GetInputPort(f"wheel_speeds_in_{i}"))
+        wheels = [wheel_faults.GetOutputPort(f"wheel_speeds_{i}") for i in (0, 1)]
+    for port, command in zip(scene.wheel_speed_ports, wheels, strict=True):
+        builder.Connect(command, port)
 
     probe = builder.AddSystem(
         GroundTruthProbe(
@@ -353,6 +380,43 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     )
 
 
+def _occluder(scenario: Scenario):
+    from pushviz_drake.perception.faults import Occluder  # noqa: PLC0415
+
+    f = scenario.faults
+    return Occluder(width_px=f.occluder_width_px, start_px=f.occluder_start_px,
+                    speed_px_s=f.occluder_speed_px_s, start_time=f.occluder_start_time)
+
+
+def _image_faults(scenario: Scenario):
+    from pushviz_drake.systems.faults import ImageFaults  # noqa: PLC0415
+
+    f = scenario.faults
+    system = ImageFaults(period=1.0 / scenario.camera.rate_hz, seed=scenario.random_seed,
+                         brightness=f.brightness, blur_px=f.blur_px, noise=f.image_noise,
+                         occluder=_occluder(scenario))
+    system.set_name("image_faults")
+    return system
+
+
+def _feature_faults(scenario: Scenario, scene: PushScene, rendered: bool):
+    """Frame and point faults; the occluder here only in projected mode (rendered: painted
+    into the image by ImageFaults, so the extractor finds what is left)."""
+    from pushviz_drake.perception.faults import Occluder  # noqa: PLC0415
+    from pushviz_drake.systems.faults import FeatureFaults  # noqa: PLC0415
+
+    f = scenario.faults
+    system = FeatureFaults(
+        period=1.0 / scenario.camera.rate_hz, seed=scenario.random_seed,
+        object_layout=scene.object_layout, footprint=scene.footprint,
+        pusher_layouts=scene.pusher_layouts, drop_rate=f.drop_rate, latency=f.latency,
+        pixel_noise_px=f.pixel_noise_px,
+        occluder=Occluder() if rendered else _occluder(scenario),
+    )
+    system.set_name("feature_faults")
+    return system
+
+
 @dataclass
 class RunResult:
     """Everything a run produced. Arrays are sampled once per camera frame."""
@@ -376,6 +440,8 @@ class RunResult:
     #: How the run ended: "converged" (servo within tolerance), "stopped" (a stall with no
     #: re-selection left: robots halted) or "timeout" (the scenario's duration ran out).
     termination: str = "timeout"
+    #: For "stopped": "stalled" or "lost sight" (see systems.khepera.STOP_REASONS); else "".
+    stop_reason: str = ""
     selection_message: str = ""
     selection: object | None = None
     #: Number of selections made (1 + the re-selections after stalls).
@@ -481,8 +547,10 @@ def run_scenario(
             if t - done_at[0] >= SETTLE_TIME:
                 return EventStatus.ReachedTermination(diagram, "converged")
         if phase == Phase.STOPPED:
-            stopped_at.append(t)
-            return EventStatus.ReachedTermination(diagram, "stopped")
+            if not stopped_at:
+                stopped_at.append(t)
+            if t - stopped_at[0] >= SETTLE_TIME:
+                return EventStatus.ReachedTermination(diagram, "stopped")
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -510,6 +578,7 @@ def run_scenario(
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
         termination="converged" if done_at else "stopped" if stopped_at else "timeout",
+        stop_reason=STOP_REASONS[int(built.adapter.stop_reason_index(adapter_context))],
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,

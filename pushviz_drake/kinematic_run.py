@@ -131,6 +131,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     if converged:
         adapter[-1, a_columns["phase"]] = Phase.DONE
     adapter[:, a_columns["selection_count"]] = 1
+    adapter[:, a_columns["seen"]] = 1
     for i, r_x in enumerate((arms.left_x, arms.right_x)):
         # (62)-(63): robot speed = object speed + lateral lever arm x omega, in m/s.
         adapter[:, a_columns[f"v_{i}"]] = scale * run.v + r_x * run.omega
@@ -147,6 +148,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         frames=n,
         converged_time=float(run.times[-1]) if converged else None,
         termination=_KINEMATIC_TERMINATION[run.termination],
+        stop_reason="stalled" if run.termination == "stalled" else "",
         selection_message="selected",
         selection=selection,
         selections=1,

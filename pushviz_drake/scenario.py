@@ -164,6 +164,59 @@ class ControllerConfig:
 
 
 @dataclass
+class FaultConfig:
+    """Faults injected on the plant's side (the controller is not told). All off by default.
+
+    Image faults (``rendered`` mode; they act on the RGB image the extractor gets):
+    ``brightness``, ``blur_px``, ``image_noise``. Point and frame faults (both modes):
+    ``pixel_noise_px``, ``drop_rate``, ``latency``. The occluder: a dark vertical bar moving
+    across the image, painted over the image in rendered mode, hiding every marker it covers
+    in projected mode. Physical faults: ``pusher_friction`` (the real box-pusher friction;
+    the controller still plans with ``object.friction_pusher``), a heavier box is simply
+    ``object.mass``, and ``contact_loss_*`` (one robot pulled off the object for a while).
+    Random draws come from ``random_seed`` and the frame number (runs repeat exactly).
+    """
+
+    #: Intensity gain of the image (1: none; 0.5 darker, 1.5 brighter, clipped at 255).
+    brightness: float = 1.0
+    #: Standard deviation (px) of a Gaussian blur of the image (0: none).
+    blur_px: float = 0.0
+    #: Standard deviation (grey levels of 0-255) of Gaussian noise added to the image.
+    image_noise: float = 0.0
+    #: Standard deviation (px) of Gaussian noise on each coordinate of every detected marker
+    #: corner (the detector's localisation noise).
+    pixel_noise_px: float = 0.0
+    #: Probability that a frame is lost (no features that frame).
+    drop_rate: float = 0.0
+    #: Delay (s) between taking an image and its features reaching the controller (rounded
+    #: to whole frames).
+    latency: float = 0.0
+    #: Occluder: width (px; 0: none), left edge at start_time (px from the image's left),
+    #: speed (px/s, positive to the right), and the time (s) it appears.
+    occluder_width_px: float = 0.0
+    occluder_start_px: float = 0.0
+    occluder_speed_px_s: float = 0.0
+    occluder_start_time: float = 0.0
+    #: Real object-pusher friction coefficient in the plant (0: object.friction_pusher).
+    pusher_friction: float = 0.0
+    #: Robot (0 or 1; -1: none) driven backwards at contact_loss_speed (m/s) from
+    #: contact_loss_start (s) for contact_loss_duration (s), whatever it is commanded.
+    contact_loss_robot: int = -1
+    contact_loss_start: float = 0.0
+    contact_loss_duration: float = 0.0
+    contact_loss_speed: float = 0.05
+
+    @property
+    def image_faults(self) -> bool:
+        return (self.brightness != 1.0 or self.blur_px > 0 or self.image_noise > 0
+                or self.occluder_width_px > 0)
+
+    @property
+    def feature_faults(self) -> bool:
+        return self.pixel_noise_px > 0 or self.drop_rate > 0 or self.latency > 0
+
+
+@dataclass
 class SuccessConfig:
     """Tolerances for judging a run against ground truth."""
 
@@ -187,6 +240,7 @@ class Scenario:
     camera: CameraConfig = field(default_factory=CameraConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     success: SuccessConfig = field(default_factory=SuccessConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
     #: Simulated time limit (s).
     duration: float = 120.0
     #: Plant time step (s).
@@ -420,6 +474,15 @@ def validate_scenario(s: Scenario) -> None:
              f"must be one of {', '.join(DIRECTION_MODES)}")
     _require(s.duration > 0, "duration", "must be positive")
     _require(0 < s.time_step <= 0.01, "time_step", "must be in (0, 0.01]")
+    f = s.faults
+    _require(f.brightness > 0, "faults.brightness", "must be positive")
+    for name in ("blur_px", "image_noise", "pixel_noise_px", "latency", "occluder_width_px",
+                 "occluder_start_time", "pusher_friction", "contact_loss_start",
+                 "contact_loss_duration", "contact_loss_speed"):
+        _require(getattr(f, name) >= 0, f"faults.{name}", "must be >= 0")
+    _require(0 <= f.drop_rate <= 1, "faults.drop_rate", "must be in [0, 1]")
+    _require(f.contact_loss_robot in (-1, 0, 1), "faults.contact_loss_robot",
+             "must be 0, 1 or -1 (none)")
     _require(s.success.position_tolerance > 0, "success.position_tolerance", "must be positive")
     _require(s.success.yaw_tolerance_deg > 0, "success.yaw_tolerance_deg", "must be positive")
     _check_footprint_on_table(s)

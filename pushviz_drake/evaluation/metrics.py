@@ -64,6 +64,14 @@ def body_point_path(object_poses, point) -> np.ndarray:
     return poses[:, :2] + offset
 
 
+def unseen_time(times, seen) -> float:
+    """Seconds of frames in which the object or a robot was not seen (``seen`` 0)."""
+    times = np.asarray(times, dtype=float)
+    if len(times) < 2:
+        return 0.0
+    return float(np.count_nonzero(np.asarray(seen) < 0.5) * np.median(np.diff(times)))
+
+
 def dubins_bound(start_pose, end_pose, selection) -> float:
     """Shortest forward-only path (m) of the selection's reference point M (the point that
     moves as the unicycle (7), see core.selection) from the object at ``start_pose`` to the
@@ -109,6 +117,9 @@ def run_metrics(result) -> dict:
         "success": success,
         "converged": result.converged_time is not None,
         "termination": result.termination,
+        "stop_reason": result.stop_reason,
+        # Time the object or a robot was not seen (features invalid or frames lost).
+        "unseen_s": unseen_time(result.times, result.column("seen")),
         "final_position_error_m": position_error,
         "final_yaw_error_deg": math.degrees(yaw_error),
         "converged_time_s": result.converged_time,

@@ -459,12 +459,13 @@ def features_from_corners(
         when no fit was possible). Pusher features are independent of the object's validity.
         Never raises on the content of ``corners_px``.
     """
-    corners_img = {}
+    corners_img, kept_px = {}, {}
     for marker_id, quad in corners_px.items():
         quad = np.asarray(quad, dtype=float).reshape(-1, 2)
         if quad.shape != (4, 2) or not np.all(np.isfinite(quad)):
             continue
         corners_img[int(marker_id)] = pixel_to_image(quad)
+        kept_px[int(marker_id)] = quad
 
     # One entry per layout; without layouts, ImageFeatures' default (two invalid pushers).
     pushers = (
@@ -509,9 +510,11 @@ def features_from_corners(
             pushers=pushers,
             num_object_markers=len(used),
             reprojection_error=error,
+            marker_corners=kept_px,
         )
     return ImageFeatures(
-        valid=False, pushers=pushers, num_object_markers=len(used), reprojection_error=error
+        valid=False, pushers=pushers, num_object_markers=len(used), reprojection_error=error,
+        marker_corners=kept_px,
     )
 
 

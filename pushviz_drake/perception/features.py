@@ -40,3 +40,7 @@ class ImageFeatures:
     num_object_markers: int = 0
     #: Root-mean-square reprojection error of the object's marker corners (px).
     reprojection_error: float = 0.0
+    #: The marker corners these features were computed from: id -> (4, 2) pixel (u, v)
+    #: corners, as detected (or projected). Lets a sensor-fault stage perturb the detections
+    #: and recompute (see pushviz_drake.systems.faults).
+    marker_corners: dict = field(default_factory=dict, compare=False)

@@ -67,7 +67,9 @@ def add_push_scene(builder, scenario: Scenario, *, camera: bool = True,
     )
     mu = per_geometry_friction(
         friction_table=scenario.object.friction_table,
-        friction_pusher=scenario.object.friction_pusher,
+        # The plant's real box-pusher friction (a fault may lower it below what the controller
+        # plans with).
+        friction_pusher=scenario.faults.pusher_friction or scenario.object.friction_pusher,
     )
     table = add_table(plant, friction=mu.table)
     obj = add_object(plant, scenario.object, friction=mu.object)

@@ -42,11 +42,20 @@ KHEPERA_TELEMETRY = (
     "omega_0",
     "v_1",
     "omega_1",
+    "seen",
+    "stop_reason",
 )
+#: Gap (m) between a pushing robot and its contact position below which the gap-closing term
+#: (``k_contact``) does nothing.
+CONTACT_DEADBAND = 0.005
+#: Why the robots were halted (telemetry ``stop_reason``): not halted, a stall with no
+#: re-selection left, or the object or a robot out of sight for longer than lost_timeout.
+STOP_REASONS = ("", "stalled", "lost sight")
 # Discrete state layout: phase, pusher index taking P_L (-1: not assigned), number of the
 # selection being executed (0: none yet), start time and Lyapunov value of the stall window
 # (nan: no window open), last time the object and both robots were seen (nan: never).
-_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN = range(6)
+# Then why STOPPED was entered (an index into STOP_REASONS).
+_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN, _REASON = range(7)
 
 
 def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
@@ -96,8 +105,9 @@ class KheperaPusherAdapter(LeafSystem):
     While pushing, robot i at image position p_i with heading h_i pushes point P_i:
     v_i = (v + r_ix omega) (62)-(63), with r_ix the lateral lever arm from the object's
     geometry in metres over ``speed_scale`` (see VisualServoController: the object then turns
-    at omega), plus ``k_contact`` times its gap to the contact position (an addition to
-    the paper that closes gaps opened by slip), times ``speed_scale`` (m/s per px/s), clipped
+    at omega), plus ``k_contact`` times its gap to the contact position beyond
+    ``CONTACT_DEADBAND`` (an addition to the paper that closes gaps opened by slip or by a
+    robot knocked off the object), times ``speed_scale`` (m/s per px/s), clipped
     to [0, ``max_speed``]; omega_i = -k_omega alpha_i (64), with alpha_i measured in the object
     frame (through the measured homography) towards the point ``aim_ahead`` metres beyond the
     robot's contact position along y. Steering at P_i itself, as (64) is printed, turns a
@@ -121,7 +131,7 @@ class KheperaPusherAdapter(LeafSystem):
         standoff: float,
         footprint: np.ndarray,
         clearance: float = 0.03,
-        k_contact: float = 0.0,
+        k_contact: float = 0.5,
         stall_window: float = 4.0,
         stall_decrease: float = 0.05,
         max_reselections: int = 3,
@@ -154,7 +164,7 @@ class KheperaPusherAdapter(LeafSystem):
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
         self._mode = self.DeclareDiscreteState(
-            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan])
+            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan, 0.0])
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -291,7 +301,10 @@ class KheperaPusherAdapter(LeafSystem):
             contact = point - self._radius * normal
             aim = contact + self._aim_ahead * selection.y_O
             alphas[which] = heading_error(position, heading, aim)
-            gaps[which] = float((contact - position) @ normal) / self._speed_scale
+            # Only a real gap (more than the contact's compliance and the marker's noise) is
+            # closed: a robot pressed into the face is not slowed.
+            gap = float((contact - position) @ normal) - CONTACT_DEADBAND
+            gaps[which] = max(gap, 0.0) / self._speed_scale
         v_L, w_L, v_R, w_R = unicycle_commands(
             c.v,
             c.omega,
@@ -324,12 +337,13 @@ class KheperaPusherAdapter(LeafSystem):
         if phase in (Phase.DONE, Phase.STOPPED):
             return
         now = context.get_time()
-        if features.valid and all(p.valid for p in features.pushers):
+        if self._all_seen(features):
             mode[_SEEN] = now
         elif now - (0.0 if np.isnan(mode[_SEEN]) else mode[_SEEN]) > self._lost_timeout:
             # Out of sight too long (the object or a robot left the image, or is hidden):
             # halt rather than act on stale or missing features.
             mode[_PHASE] = float(Phase.STOPPED)
+            mode[_REASON] = float(STOP_REASONS.index("lost sight"))
             discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
             return
         if selection is None or not features.valid:
@@ -361,6 +375,8 @@ class KheperaPusherAdapter(LeafSystem):
             if stalled:
                 reselections = status.count - 1
                 phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
+                if phase == Phase.STOPPED:
+                    mode[_REASON] = float(STOP_REASONS.index("stalled"))
                 mode[_WINDOW_T : _WINDOW_V + 1] = np.nan
         elif arrived:  # TRAVEL, ALIGN, CONTACT
             phase = Phase(int(phase) + 1)
@@ -401,5 +417,15 @@ class KheperaPusherAdapter(LeafSystem):
                 commands.omega[0],
                 commands.v[1],
                 commands.omega[1],
+                float(self._all_seen(self._features.Eval(context))),
+                context.get_discrete_state(self._mode).GetAtIndex(_REASON),
             ]
         )
+
+    def stop_reason_index(self, context) -> int:
+        """Index into STOP_REASONS of why this adapter halted the robots (0: it did not)."""
+        return int(context.get_discrete_state(self._mode).GetAtIndex(_REASON))
+
+    @staticmethod
+    def _all_seen(features: ImageFeatures) -> bool:
+        return features.valid and all(p.valid for p in features.pushers)

@@ -1,0 +1,122 @@
+"""Faults end to end (issue: robustness): each fault gives its documented outcome — the box is
+parked within the scenario's tolerances, or the robots stop safely with the right status."""
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.diagram import SETTLE_TIME, run_scenario
+from pushviz_drake.scenario import load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: Rendered runs take about 1 s of wall time per simulated second on 2 cores.
+RENDERED_TIMEOUT = 300
+
+
+def _fig12(mode="projected", **faults):
+    scenario = copy.deepcopy(load_scenario(EXAMPLES / "khepera_fig12.yaml"))
+    scenario.mode = mode
+    for name, value in faults.items():
+        setattr(scenario.faults, name, value)
+    return scenario
+
+
+def _assert_parks(result):
+    m, tol = result.metrics, result.scenario.success
+    assert m["final_position_error_m"] < tol.position_tolerance, m
+    assert m["final_yaw_error_deg"] < tol.yaw_tolerance_deg, m
+    assert m["success"]
+
+
+def _assert_halted(result, reason):
+    m = result.metrics
+    assert m["termination"] == "stopped" and m["stop_reason"] == reason, m
+    # Robots stopped: no wheel command in the last frame.
+    assert result.column("v_0")[-1] == 0.0 and result.column("v_1")[-1] == 0.0
+    return m
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+@pytest.mark.parametrize(
+    "faults",
+    [
+        dict(pixel_noise_px=0.5),
+        dict(drop_rate=0.2),
+        dict(latency=0.3),
+        # A 150 px bar crossing the whole image at 100 px/s while the robots push.
+        dict(occluder_width_px=150.0, occluder_start_px=0.0, occluder_speed_px_s=100.0,
+             occluder_start_time=20.0),
+    ],
+    ids=["pixel_noise", "dropped_frames", "latency", "passing_occluder"],
+)
+def test_image_point_and_frame_faults_still_park_the_box(faults):
+    result = run_scenario(_fig12(**faults))
+    _assert_parks(result)
+    assert result.metrics["termination"] == "converged"
+    if "occluder_width_px" in faults or "drop_rate" in faults:
+        assert result.metrics["unseen_s"] > 1.0  # the fault did hide things
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+def test_a_robot_hidden_for_longer_than_lost_timeout_halts_the_robots():
+    # A slow bar that keeps covering the left robot as it drives along.
+    scenario = _fig12(occluder_width_px=150.0, occluder_start_px=200.0,
+                      occluder_speed_px_s=40.0, occluder_start_time=10.0)
+    result = run_scenario(scenario)
+    m = _assert_halted(result, "lost sight")
+    lost_from = result.times[np.flatnonzero(result.column("seen") < 0.5)[0]]
+    halted_at = result.times[np.flatnonzero(result.column("phase") == Phase.STOPPED)[0]]
+    assert halted_at == pytest.approx(lost_from + scenario.controller.lost_timeout, abs=0.2)
+    assert m["sim_time_s"] == pytest.approx(halted_at + SETTLE_TIME, abs=0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+def test_no_frame_at_all_halts_the_robots_before_they_move():
+    result = run_scenario(_fig12(drop_rate=1.0))
+    _assert_halted(result, "lost sight")
+    moved = np.abs(result.pusher_poses[-1, :, :2] - result.pusher_poses[0, :, :2]).max()
+    assert moved < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+def test_a_robot_knocked_off_the_box_gets_back_and_the_box_is_parked():
+    result = run_scenario(_fig12(contact_loss_robot=0, contact_loss_start=20.0,
+                                 contact_loss_duration=2.0))
+    _assert_parks(result)
+    assert result.metrics["contact_loss_s"] >= 2.0
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(250)
+def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
+    scenario = _fig12(pusher_friction=0.4)  # the controller plans with 0.6
+    scenario.duration = 150.0
+    result = run_scenario(scenario)
+    _assert_parks(result)
+    assert result.metrics["reselections"] >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(250)
+def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
+    # 7 kg on mu = 0.3 needs 21 N; the two robots give at most 16 N.
+    scenario = _fig12()
+    scenario.object.mass = 7.0
+    scenario.duration = 120.0
+    result = run_scenario(scenario)
+    m = _assert_halted(result, "stalled")
+    assert m["reselections"] == scenario.controller.max_reselections
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(RENDERED_TIMEOUT)
+def test_a_dark_blurred_noisy_image_still_parks_the_box_rendered():
+    result = run_scenario(_fig12("rendered", brightness=0.6, blur_px=1.0, image_noise=6.0))
+    _assert_parks(result)
