@@ -29,6 +29,10 @@ from pushviz_drake.perception.faults import (
 from pushviz_drake.perception.features import ImageFeatures
 
 
+#: The default: no occluder.
+NO_OCCLUDER = Occluder()
+
+
 def _frame(t: float, period: float) -> int:
     return int(math.floor(t / period + 1e-6))
 
@@ -49,7 +53,7 @@ class ImageFaults(LeafSystem):
     """
 
     def __init__(self, *, period: float, seed: int, brightness: float = 1.0,
-                 blur_px: float = 0.0, noise: float = 0.0, occluder: Occluder = Occluder()):
+                 blur_px: float = 0.0, noise: float = 0.0, occluder: Occluder = NO_OCCLUDER):
         super().__init__()
         self._period, self._seed = float(period), int(seed)
         self._brightness, self._blur, self._noise = float(brightness), float(blur_px), float(noise)
@@ -99,7 +103,7 @@ class FeatureFaults(LeafSystem):
 
     def __init__(self, *, period: float, seed: int, object_layout, footprint, pusher_layouts,
                  drop_rate: float = 0.0, latency: float = 0.0, pixel_noise_px: float = 0.0,
-                 occluder: Occluder = Occluder()):
+                 occluder: Occluder = NO_OCCLUDER):
         super().__init__()
         self._period, self._seed = float(period), int(seed)
         self._layouts = dict(object_layout=object_layout, footprint=np.asarray(footprint),
