@@ -28,7 +28,6 @@ from pushviz_drake.perception.faults import (
 )
 from pushviz_drake.perception.features import ImageFeatures
 
-
 #: The default: no occluder.
 NO_OCCLUDER = Occluder()
 
