@@ -138,6 +138,10 @@ def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
     return True
 
 
+#: How far (m) beyond the planner's waypoints a pusher beside the obstacle first steps out.
+STEP_OUT_MARGIN = 0.01
+
+
 def plan_path_around(
     start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float = 0.02
 ) -> list[np.ndarray]:
@@ -145,12 +149,24 @@ def plan_path_around(
 
     A visibility graph over the obstacle's vertices pushed out by ``waypoint_margin`` (so that
     edges between neighbouring waypoints clear the obstacle). Returns the waypoints after
-    ``start``, ending with ``goal``. A ``start`` inside the obstacle (a pusher already touching
-    the object) leaves the obstacle first through its nearest vertex.
+    ``start``, ending with ``goal``. A ``start`` closer to the obstacle than those waypoints,
+    with the goal not in sight, first steps straight out through the nearest edge to just
+    beyond them: from right beside the obstacle the way to the next corner runs almost along
+    its boundary, and a pusher following it with any heading error would touch the object.
+    A ``start`` inside the obstacle (a pusher already touching the object) that cannot step
+    out leaves the obstacle through its nearest vertex.
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
+    if point_in_polygon(start, corners) and segment_hits_polygon(start, goal, obstacle):
+        i = int(np.argmin(edge_distances(corners, start)))
+        edge = corners[(i + 1) % len(corners)] - corners[i]
+        out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+        step = start + out * (float(edge_distances(corners, start)[i]) + STEP_OUT_MARGIN)
+        if not point_in_polygon(step, corners):
+            return [step, *plan_path_around(step, goal, obstacle,
+                                            waypoint_margin=waypoint_margin)]
     nodes = [start, goal, *corners]
 
     def visible(i: int, j: int) -> bool:
@@ -271,6 +287,12 @@ def approach_command(
     if phase == Phase.TRAVEL:
         if np.linalg.norm(targets.standoff - position) < STANDOFF_TOLERANCE:
             return 0.0, 0.0, True
+        escape_zone = inflate_polygon(obstacle, ESCAPE_MARGIN)
+        if point_in_polygon(position, escape_zone):
+            # Too close to the object to plan around it (a start next to it, or a robot
+            # knocked against it): get clear first, or it drags the object along.
+            v, omega = escape_command(position, heading, escape_zone, max_speed=max_speed)
+            return v, omega, False
         waypoint = plan_path_around(position, targets.standoff, obstacle)[0]
         v, omega = go_to_point(position, heading, waypoint, max_speed=max_speed)
         return v, omega, False
@@ -286,6 +308,33 @@ def approach_command(
         )
         return v, omega, False
     return 0.0, 0.0, False
+
+
+#: TRAVEL first drives a pusher straight out of the obstacle grown by this much (m; negative:
+#: shrunk, to a pusher within half the clearance of the object, about to drag it along).
+#: Between there and the planned path (the obstacle grown by the planner's waypoint margin)
+#: lies a band of several cm, so escaping and following the path do not alternate.
+ESCAPE_MARGIN = 0.0
+#: escape_command drives (forwards or backwards) once its heading is within this angle of
+#: the way out; otherwise it turns on the spot first.
+ESCAPE_CONE = math.radians(30.0)
+
+
+def escape_command(
+    position: np.ndarray, heading: np.ndarray, obstacle: np.ndarray, *, max_speed: float
+) -> tuple[float, float]:
+    """(v, omega) that takes a pusher inside ``obstacle`` (the grown footprint, convex CCW,
+    object frame) out through its nearest edge: straight along the edge's outward normal,
+    forwards or backwards whichever is nearer, after turning on the spot onto that line."""
+    a = np.asarray(obstacle, dtype=float)
+    i = int(np.argmin(edge_distances(a, position)))
+    edge = a[(i + 1) % len(a)] - a[i]
+    out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+    heading = np.asarray(heading, dtype=float)
+    along = float(heading @ out) / float(np.linalg.norm(heading))
+    if abs(along) >= math.cos(ESCAPE_CONE):
+        return math.copysign(float(max_speed), along), 0.0
+    return 0.0, turn_to(heading, out if along >= 0.0 else -out)
 
 
 def retreat_command(

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from pushviz_drake.core.approach import (
+    ESCAPE_CONE,
+    Phase,
+    approach_command,
+    approach_targets,
     assign_pushers,
     edge_distances,
+    escape_command,
     inflate_polygon,
     path_length,
     plan_path_around,
@@ -72,3 +79,40 @@ def test_edge_distances_of_a_point_beside_and_beyond_the_box():
     # Edges: bottom, right, top, left (CCW). The point is 0.1 left of and 0.1 above the box.
     assert d == pytest.approx([np.hypot(0.1, 0.5), np.hypot(0.9, 0.1), 0.1414213562, 0.1414213562])
     assert edge_distances(BOX, np.array([0.0, 0.0])) == pytest.approx([0.2, 0.4, 0.2, 0.4])
+
+
+def test_escape_leaves_the_grown_footprint_through_the_nearest_edge():
+    grown = inflate_polygon(BOX, 0.1)
+    inside = np.array([0.1, 0.27])  # 3 cm off the top face, inside the grown footprint
+    # Facing out: forwards; facing the box: backwards; sideways: turn towards the way out.
+    assert escape_command(inside, np.array([0.0, 1.0]), grown, max_speed=0.1) == (0.1, 0.0)
+    assert escape_command(inside, np.array([0.0, -1.0]), grown, max_speed=0.1) == (-0.1, 0.0)
+    v, omega = escape_command(inside, np.array([1.0, 0.2]), grown, max_speed=0.1)
+    assert v == 0.0 and omega > 0.0  # turn left, towards +y
+    edge = np.array([math.cos(ESCAPE_CONE + 0.05), math.sin(ESCAPE_CONE + 0.05)])
+    assert escape_command(inside, edge, grown, max_speed=0.1)[0] == 0.0
+
+
+def test_travel_from_inside_the_grown_footprint_escapes_before_planning():
+    grown = inflate_polygon(BOX, 0.1)
+    targets = approach_targets(np.array([0.0, -0.2]), np.array([0.0, 1.0]), np.array([0.0, 1.0]),
+                               radius=0.065, standoff=0.12)
+    v, omega, arrived = approach_command(
+        Phase.TRAVEL, position=np.array([0.1, 0.27]), heading=np.array([0.0, 1.0]),
+        targets=targets, y_O=np.array([0.0, 1.0]), obstacle=grown, max_speed=0.1)
+    assert (v, omega, arrived) == (0.1, 0.0, False)  # straight out, away from the box
+
+
+def test_a_start_right_beside_the_object_first_steps_straight_out():
+    # 1 cm outside the obstacle at the middle of its left end, goal behind the object: the
+    # first waypoint is straight out (-x), beyond the corner waypoints; the rest goes round.
+    start = np.array([OBSTACLE[:, 0].min() - 0.01, 0.0])
+    goal = np.array([0.0, -0.5])
+    path = plan_path_around(start, goal, OBSTACLE)
+    first = path[0]
+    assert first[1] == pytest.approx(0.0, abs=1e-12)
+    assert first[0] < OBSTACLE[:, 0].min() - 0.02  # beyond the 2 cm waypoint margin
+    points = [start, *path]
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        assert not segment_hits_polygon(a, b, OBSTACLE)
+    np.testing.assert_allclose(path[-1], goal)
