@@ -529,7 +529,12 @@ def _add_bench(subparsers) -> None:
     p.set_defaults(func=_cmd_bench)
 
 
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def _cmd_bench(args) -> int:
+    import signal  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
     from pushviz_drake.evaluation.batch import run_batch, summarize  # noqa: PLC0415
@@ -543,9 +548,14 @@ def _cmd_bench(args) -> int:
             print(f"suite {name}: {len(scenarios)} scenarios, {args.jobs} "
                   f"{'Ray task slots' if args.executor == 'ray' else 'workers'}, output in "
                   f"{out}", file=sys.stderr, flush=True)
-        report = run_batch(scenarios, out, jobs=args.jobs, mode=args.mode,
-                           executor=args.executor, ray_address=args.ray_address,
-                           progress=not args.quiet)
+        # SIGTERM (a scheduler or kill) ends the batch as Ctrl-C does: results are kept.
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        try:
+            report = run_batch(scenarios, out, jobs=args.jobs, mode=args.mode,
+                               executor=args.executor, ray_address=args.ray_address,
+                               progress=not args.quiet)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
     except ScenarioError as e:
         return _error(str(e))
     s = summarize(report.records)

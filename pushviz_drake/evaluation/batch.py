@@ -145,13 +145,30 @@ def _process_results(scenarios, jobs):
     """Yield records as the local process pool finishes them."""
     context = multiprocessing.get_context("spawn")  # pydrake is not fork-safe
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context)
+    queue = list(scenarios)
+    running: set = set()
     try:
-        futures = [pool.submit(run_job, s) for s in scenarios]
-        for future in concurrent.futures.as_completed(futures):
-            yield future.result()
+        # At most ``jobs`` runs handed out at a time, so an interrupt leaves nothing queued.
+        while queue or running:
+            while queue and len(running) < jobs:
+                running.add(pool.submit(run_job, queue.pop(0)))
+            done, running = concurrent.futures.wait(
+                running, return_when=concurrent.futures.FIRST_COMPLETED
+            )
+            for future in done:
+                yield future.result()
+    except KeyboardInterrupt:
+        # Runs under way finish and are kept, unless the workers were interrupted too (Ctrl-C
+        # in a terminal reaches the whole process group; their runs then end at once and
+        # are dropped).
+        for future in running:
+            try:
+                record = future.result()
+            except Exception:  # noqa: BLE001 - an interrupted run has no record
+                continue
+            yield record
+        raise
     finally:
-        # On Ctrl-C the workers get the interrupt too and drop their runs; queued ones are
-        # cancelled here.
         pool.shutdown(wait=True, cancel_futures=True)
 
 

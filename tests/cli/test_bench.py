@@ -72,6 +72,25 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
 
 @pytest.mark.slow
 @pytest.mark.timeout(240)
+def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
+    suite, out = _suite(tmp_path), tmp_path / "out"
+    command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
+               "--mode", "projected", "--out", str(out), "--quiet"]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 150
+    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    assert _results(out), "no scenario finished before the deadline"
+    process.send_signal(signal.SIGTERM)  # the runner only, not its worker
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    # The second scenario was under way: it finished and was kept; the third never started.
+    assert [p.stem for p in _results(out)] == ["khepera_fig12", "khepera_fig13"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
 def test_ray_executor_gives_the_process_pool_results(tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is not installed")
     assert ray is not None
