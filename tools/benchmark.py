@@ -1,16 +1,22 @@
 """Measure the Khepera pipeline's speed and memory and write BENCHMARKS.md.
 
-    python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md]
+    python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md] [--suite200]
 
 Prints a table and writes it (with the machine it ran on) to ``--out``:
 
 - per-frame feature extraction (ArUco + edge refinement + homography fit) and control (image
-  state, (24)-(25) with (43)-(44), (62)-(64) for both robots) at 640 x 480 and 1280 x 960,
-  median and 95th percentile over ``--frames`` rendered frames of the Fig. 12 scene;
+  state, (24)-(25) with (43)-(44), (62)-(64) for both robots) at 640 x 480 and the paper's
+  1024 x 768 and 1280 x 960, median and 95th percentile over ``--frames`` rendered frames of
+  the Fig. 12 scene;
 - real-time factor (simulated / wall seconds) and peak resident memory of a full Fig. 12 run
-  in rendered and in projected mode, each in a fresh process.
+  in rendered, projected and kinematic mode, each in a fresh process;
+- batch throughput: scenarios per minute of ``pushviz bench`` in each mode with 1 and 2
+  workers (the paper-like suite's first scenarios), and each worker's peak memory;
+- with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
+  mode with 2 workers (about 20 minutes).
 
-Runs are sequential, so nothing competes for the cores; compare numbers within one run.
+Runs are sequential, so nothing of the benchmark competes for the cores; compare numbers
+within one run.
 """
 
 from __future__ import annotations
@@ -152,6 +158,39 @@ def run_timing(mode: str) -> dict:
     return data
 
 
+#: Scenarios per batch-throughput measurement, by mode (kinematic runs take milliseconds).
+BATCH_SCENARIOS = {"kinematic": 20, "projected": 4, "rendered": 4}
+PAPER_LIKE = ROOT / "examples" / "suites" / "khepera_paper_like_20.yaml"
+RANDOM_200 = ROOT / "examples" / "suites" / "khepera_random_200.yaml"
+
+
+def batch_timing(mode: str, jobs: int, suite: Path = PAPER_LIKE, count: int | None = None) -> dict:
+    """``run_batch`` over the suite's first ``count`` scenarios in ``mode`` with ``jobs``
+    workers, into a fresh folder: wall time, scenarios per minute, workers' peak memory."""
+    import tempfile
+
+    from pushviz_drake.evaluation.batch import run_batch
+    from pushviz_drake.evaluation.suite import load_suite
+
+    _, scenarios = load_suite(suite)
+    scenarios = scenarios[: count or BATCH_SCENARIOS[mode]]
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        report = run_batch(scenarios, out, jobs=jobs, mode=mode, progress=False, summary=False)
+        wall = time.perf_counter() - t0
+    records = report.records
+    return {
+        "mode": mode,
+        "jobs": jobs,
+        "scenarios": len(records),
+        "wall": wall,
+        "per_minute": 60.0 * len(records) / wall,
+        "sim": sum(r.get("sim_time_s") or 0.0 for r in records),
+        "worker_peak_mb": max(r.get("worker_peak_rss_mb") or 0.0 for r in records),
+        "successes": sum(bool(r.get("success")) for r in records),
+    }
+
+
 def _machine() -> str:
     cpu = platform.processor() or platform.machine()
     try:
@@ -171,17 +210,29 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=40, help="rendered frames per resolution")
     parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
+    parser.add_argument("--suite200", action="store_true",
+                        help="also time the 200-scenario projected suite (about 20 min)")
     args = parser.parse_args(argv)
 
     # The full runs first: a child's peak-memory figure starts from this process's size at
     # the fork (Linux keeps the high-water mark across exec), and it is small before the
     # frame timings load pydrake and the rendered frames.
     runs = []
-    for mode in ("rendered", "projected"):
+    for mode in ("rendered", "projected", "kinematic"):
         print(f"running the Fig. 12 scenario in {mode} mode ...", file=sys.stderr)
         runs.append(run_timing(mode))
+    batches = []
+    for mode in ("kinematic", "projected", "rendered"):
+        for jobs in (1, 2):
+            print(f"batch of {BATCH_SCENARIOS[mode]} {mode} scenarios, {jobs} worker(s) ...",
+                  file=sys.stderr)
+            batches.append(batch_timing(mode, jobs))
+    suite200 = None
+    if args.suite200:
+        print("the 200-scenario random suite, projected, 2 workers ...", file=sys.stderr)
+        suite200 = batch_timing("projected", 2, suite=RANDOM_200, count=200)
     rows = []
-    for width, height in ((640, 480), (1280, 960)):
+    for width, height in ((640, 480), (1024, 768), (1280, 960)):
         print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
         rows.append(frame_timings(width, height, args.frames))
 
@@ -219,7 +270,30 @@ def main(argv=None) -> int:
             f"| {r['mode']} | {r['sim']:.1f} | {r['wall']:.1f} | {r['rtf']:.2f} "
             f"| {r['peak_mb']:.0f} | {'yes' if r['success'] else 'no'} |"
         )
-    lines += ["", "Target: rendered runs faster than real time (factor > 1).", ""]
+    lines += [
+        "",
+        "Targets: rendered runs faster than real time (factor > 1); projected >= 10x; "
+        "kinematic >= 1000x.",
+        "",
+        "## Batches (`pushviz bench`, the paper-like suite's first scenarios)",
+        "",
+        "| mode | workers | scenarios | simulated (s) | wall (s) | scenarios / min "
+        "| worker peak memory (MB) | parked |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for b in batches + ([suite200] if suite200 else []):
+        label = b["mode"] + (" (random 200 suite)" if b is suite200 else "")
+        lines.append(
+            f"| {label} | {b['jobs']} | {b['scenarios']} | {b['sim']:.0f} | {b['wall']:.1f} "
+            f"| {b['per_minute']:.1f} | {b['worker_peak_mb']:.0f} "
+            f"| {b['successes']}/{b['scenarios']} |"
+        )
+    lines += [
+        "",
+        "Target: the 200-scenario projected Khepera suite in under 10 minutes with 2 workers"
+        + ("." if suite200 else " (row above only with `--suite200`)."),
+        "",
+    ]
     text = "\n".join(lines)
     print(text)
     args.out.write_text(text)

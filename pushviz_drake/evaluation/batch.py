@@ -18,6 +18,7 @@ import json
 import math
 import multiprocessing
 import os
+import resource
 import sys
 import time
 from dataclasses import dataclass
@@ -63,6 +64,8 @@ def run_job(scenario: Scenario) -> dict:
     except Exception as e:  # one broken run must not end a batch of hundreds
         return _failed(record, f"{type(e).__name__}: {' '.join(str(e).split())}", start)
     record.update(result.metrics)
+    # This worker process's peak resident memory so far (MB): the memory a worker needs.
+    record["worker_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     keep = np.linspace(0, len(result.object_poses) - 1, min(PATH_POINTS, len(result.object_poses)))
     record["object_path"] = np.round(result.object_poses[keep.astype(int), :2], 4).tolist()
     record["target"] = [o.target_pose.x, o.target_pose.y, o.target_pose.yaw_deg]
