@@ -216,6 +216,21 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
             raise ScenarioError(f"pushers.{name}: overlaps the object at its initial pose")
 
 
+def selection_settings(scenario: Scenario) -> dict:
+    """The keyword arguments of ``select_task`` (and of the DirectionAndPointSelector) from
+    the scenario's controller and pusher settings: gains, mu, delta_gamma, margin, directions,
+    pusher_radius."""
+    k = scenario.controller
+    return dict(
+        gains=Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi),
+        mu=pushing_mu(scenario),
+        delta_gamma=math.radians(k.delta_gamma_deg),
+        margin=math.radians(k.direction_margin_deg),
+        directions=k.directions,
+        pusher_radius=scenario.pushers.radius,
+    )
+
+
 def controller_side(
     scenario: Scenario, *, target: ImageFeatures, footprint: np.ndarray
 ) -> tuple[DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter]:
@@ -224,17 +239,10 @@ def controller_side(
     ``footprint``: the object's footprint in its own frame (m)."""
     k, p = scenario.controller, scenario.pushers
     period = 1.0 / scenario.camera.rate_hz
-    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    settings = selection_settings(scenario)
+    gains = settings["gains"]
     selector = DirectionAndPointSelector(
-        period=period,
-        target_features=target,
-        footprint=footprint,
-        gains=gains,
-        mu=pushing_mu(scenario),
-        delta_gamma=math.radians(k.delta_gamma_deg),
-        margin=math.radians(k.direction_margin_deg),
-        directions=k.directions,
-        pusher_radius=p.radius,
+        period=period, target_features=target, footprint=footprint, **settings
     )
     servo = VisualServoController(
         period=period,

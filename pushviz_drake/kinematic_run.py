@@ -20,7 +20,6 @@ import numpy as np
 
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import plane_to_image_homography
-from pushviz_drake.core.control_law import Gains
 from pushviz_drake.core.image_state import ImageState, lyapunov_value
 from pushviz_drake.core.kinematic_loop import pose_matrix, simulate_kinematic
 from pushviz_drake.core.selection import select_task
@@ -42,7 +41,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         RunResult,
         check_layout,
         pinhole_camera,
-        pushing_mu,
+        selection_settings,
     )
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
     from pushviz_drake.perception.projected import projected_features  # noqa: PLC0415
@@ -65,17 +64,11 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
             footprint=footprint,
         )
 
-    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    settings = selection_settings(scenario)
+    gains = settings["gains"]
     selection = select_task(
-        features(start).object_homography,
-        features(target).object_homography,
-        footprint,
-        gains=gains,
-        mu=pushing_mu(scenario),
-        delta_gamma=math.radians(k.delta_gamma_deg),
-        margin=math.radians(k.direction_margin_deg),
-        directions=k.directions,
-        pusher_radius=p.radius,
+        features(start).object_homography, features(target).object_homography, footprint,
+        **settings,
     )
     if before_simulation is not None:
         before_simulation()

@@ -256,19 +256,25 @@ SHAPES = ("box", "polygon")
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file. Raises ScenarioError with a one-line message."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such scenario file")
-    try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
-    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
-        text = path.read_text(encoding="utf-8", errors="replace")
-        raise ScenarioError(f"{path}: {_schema_message(e, text)}") from None
+    scenario = load_typed_file(path, Scenario, "scenario")
     if scenario.object.target_image:
         image = Path(scenario.object.target_image)
         if not image.is_absolute():
             scenario.object.target_image = str((path.parent / image).resolve())
     validate_scenario(scenario)
     return scenario
+
+
+def load_typed_file(path: Path, schema, kind: str):
+    """``yaml_load_typed`` of file ``path`` into dataclass ``schema``; a missing file or a
+    schema failure raises ScenarioError with a one-line message naming the field."""
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such {kind} file")
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path))
+    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
+        text = path.read_text(encoding="utf-8", errors="replace")
+        raise ScenarioError(f"{path}: {_schema_message(e, text, schema)}") from None
 
 
 def load_scenario_text(text: str) -> Scenario:
@@ -281,7 +287,7 @@ def load_scenario_text(text: str) -> Scenario:
     return scenario
 
 
-def _schema_message(error: Exception, text: str) -> str:
+def _schema_message(error: Exception, text: str, schema=None) -> str:
     """One line for a yaml_load_typed failure: ``field.path: problem`` when the document parses
     as YAML and :func:`_schema_problem` finds the offending field, else the parser's message
     (malformed YAML: it gives the line and column), else a generic text (some failures carry
@@ -293,7 +299,7 @@ def _schema_message(error: Exception, text: str) -> str:
     except Exception:  # noqa: BLE001 (YAMLError, or e.g. ValueError for a bad timestamp)
         data = _UNPARSED
     if data is not _UNPARSED:
-        problem = _schema_problem(data, Scenario, "")
+        problem = _schema_problem(data, schema or Scenario, "")
         if problem:
             return problem
     message = " ".join(str(error).split())

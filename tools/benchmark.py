@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import subprocess
@@ -67,15 +66,13 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     from pydrake.systems.framework import DiagramBuilder
 
     from pushviz_drake.core.approach import Phase
-    from pushviz_drake.core.control_law import Gains
     from pushviz_drake.core.selection import select_task
-    from pushviz_drake.diagram import controller_side, pushing_mu
+    from pushviz_drake.diagram import controller_side, selection_settings
     from pushviz_drake.perception.extract import MarkerDetector, extract_features
     from pushviz_drake.scene.builder import add_push_scene
     from pushviz_drake.systems.controller import SelectionStatus
 
     scenario, images, target_image = _frames(width, height, count)
-    k = scenario.controller
     scene = add_push_scene(DiagramBuilder(), scenario, camera=False)
     layouts = dict(
         object_layout=scene.object_layout,
@@ -84,18 +81,10 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     )
     detector = MarkerDetector()
     target = extract_features(target_image, detector=detector, **layouts)
-    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
     first = extract_features(images[0], detector=detector, **layouts)
     selection = select_task(
-        first.object_homography,
-        target.object_homography,
-        scene.footprint,
-        gains=gains,
-        mu=pushing_mu(scenario),
-        delta_gamma=math.radians(k.delta_gamma_deg),
-        margin=math.radians(k.direction_margin_deg),
-        directions=k.directions,
-        pusher_radius=scenario.pushers.radius,
+        first.object_homography, target.object_homography, scene.footprint,
+        **selection_settings(scenario),
     )
     status = SelectionStatus(selection=selection, message="selected", count=1)
     _, controller, adapter = controller_side(scenario, target=target, footprint=scene.footprint)

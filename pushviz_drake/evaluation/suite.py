@@ -30,13 +30,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
 from pushviz_drake.scenario import (
     Pose2d,
     Scenario,
     ScenarioError,
     load_scenario,
+    load_typed_file,
     validate_scenario,
 )
 
@@ -85,12 +85,7 @@ class SuiteConfig:
 def load_suite(path: str | Path) -> tuple[str, list[Scenario]]:
     """(suite name, scenarios) of a suite file. Raises ScenarioError with a one-line message."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such suite file")
-    try:
-        config = yaml_load_typed(schema=SuiteConfig, filename=str(path))
-    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
-        raise ScenarioError(f"{path}: {' '.join(str(e).split())}") from None
+    config = load_typed_file(path, SuiteConfig, "suite")
     scenarios = [load_scenario(path.parent / entry) for entry in config.scenarios]
     if config.generator.count > 0:
         scenarios += generate(config.generator, root=path.parent, suite_name=config.name)

@@ -102,8 +102,9 @@ def test_ray_executor_gives_the_process_pool_results(tmp_path):
     assert len(remote.records) == 3 and remote.ran == 3
     for a, b in zip(local.records, remote.records, strict=True):
         a, b = dict(a), dict(b)
-        a.pop("wall_time_s")
-        b.pop("wall_time_s")
+        for machine_dependent in ("wall_time_s", "worker_peak_rss_mb"):
+            a.pop(machine_dependent)
+            b.pop(machine_dependent)
         assert a == b
 
 
