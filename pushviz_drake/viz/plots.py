@@ -38,7 +38,7 @@ def plot_run(result, path: str | Path, *, footprint: np.ndarray, initial_image=N
         if image is not None:
             ax.imshow(image)
         else:
-            ax.text(0.5, 0.5, "(no image: projected mode)", ha="center", va="center")
+            ax.text(0.5, 0.5, f"(no image: {result.scenario.mode} mode)", ha="center", va="center")
         ax.set_title(title)
         ax.set_axis_off()
 
