@@ -118,6 +118,10 @@ class ControllerConfig:
     k_phi: float = 0.4
     #: Heading gain of (64) (1/s). Paper: 2.
     k_omega: float = 2.0
+    #: Gap-closing gain (1/s): a pushing robot more than 5 mm behind its contact position
+    #: (after slip, or knocked off the object) speeds up by k_contact times the gap. Not in
+    #: the paper; 0 turns it off.
+    k_contact: float = 0.5
     #: Robot speed per image speed (m/s per px/s): the documented gain of the design's units
     #: rule. 0.001 sends 1 px/s as 1 mm/s, the paper's Khepera setting.
     speed_scale: float = 0.001
@@ -473,6 +477,7 @@ def validate_scenario(s: Scenario) -> None:
              "must be in [0, 30)")
     _require(0 < k.delta_gamma_deg < 45, "controller.delta_gamma_deg", "must be in (0, 45)")
     _require(k.terminal_radius_px >= 0, "controller.terminal_radius_px", "must be >= 0")
+    _require(k.k_contact >= 0, "controller.k_contact", "must be >= 0")
     _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
     _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
