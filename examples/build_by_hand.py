@@ -85,7 +85,7 @@ def build(scenario):
             wheel_radius=p.wheel_radius,
             axle_length=p.axle_length,
             k_omega=k.k_omega,
-        k_contact=k.k_contact,
+            k_contact=k.k_contact,
             speed_scale=k.speed_scale,
             max_speed=k.max_speed,
             approach_speed=k.approach_speed,
