@@ -44,3 +44,5 @@ controller:
   stall_window: 40.0
   max_reselections: 0
 duration: 260
+# The arms were tuned at 5 ms plant steps (stiff PD joints, compliant finger tips).
+time_step: 0.005

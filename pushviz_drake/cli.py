@@ -5,12 +5,19 @@ Subcommands:
 * ``pushviz run SCENARIO.yaml``: simulate a scenario; optional replay HTML, figure, JSON.
 * ``pushviz demo [khepera|dual_arm]``: the paper's first Khepera experiment (Fig. 12) or its
   dual-arm experiment (Figs. 15-16), outputs in a folder.
+  Bad input is one line ``pushviz: error: FIELD: problem``, exit status 2 and no output file
+  (outputs are written to temporary names and renamed once all are complete); gains failing
+  the stability conditions are a warning, or with ``--strict-gains`` an error
+  (:mod:`pushviz_drake.evaluation.gain_check`).
+* ``pushviz bench SUITE.yaml``: run a suite of scenarios in parallel workers (resumable) and
+  write per-scenario results, CSV/JSON tables and a summary figure.
 
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
   table (see :mod:`pushviz_drake.core.stability`). Defaults: the paper's Sec. 3.5 scenario.
 
-Exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid input.
+check-gains exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid
+input.
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
 ``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in
@@ -259,10 +266,23 @@ def _add_run(subparsers) -> None:
             "truth only scores the run) and write the requested outputs. Exit status 0 when the "
             "run meets the scenario's success tolerances, 1 when it does not, 2 on bad input."
         ),
+        epilog=(
+            "Bad input (a malformed or invalid scenario, a layout the camera cannot see, a "
+            "target image without the object, an unwritable output path, gains failing the "
+            "stability conditions with --strict-gains) is one line 'pushviz: error: FIELD: "
+            "problem' on stderr, exit status 2, and no output file. Outputs are written to "
+            "temporary names and renamed into place only when all of them are complete. "
+            "Before simulating, the gains are checked against (9)-(11), (26), (29), (45), (46) "
+            "along the closed-loop run from the initial to the target pose; failing conditions "
+            "are a warning (see pushviz_drake.evaluation.gain_check)."
+        ),
         formatter_class=_DefaultsFormatter,
     )
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
     _add_output_options(p)
+    p.add_argument("--strict-gains", action="store_true",
+                   help="make gains that fail the stability conditions an error (as the "
+                   "scenario's controller.strict_gains: true); default: a warning")
     p.set_defaults(func=_cmd_run)
 
 
@@ -325,32 +345,135 @@ def _cmd_demo(args) -> int:
     return status
 
 
+class _Outputs:
+    """The run's output files, checked before the run and written all or nothing.
+
+    Each file is written to a hidden temporary name beside its target (same suffix, so that
+    the writers pick the format), and all are renamed into place only once every one is
+    complete; on any failure the temporaries (and folders made for them) are removed.
+    """
+
+    def __init__(self, requested: dict[str, str | None]) -> None:
+        import os  # noqa: PLC0415
+        from pathlib import Path  # noqa: PLC0415
+
+        self._paths = {option: Path(p) for option, p in requested.items() if p}
+        self._temps: dict[str, Path] = {}
+        self._made_dirs: list[Path] = []
+        seen: dict[Path, str] = {}
+        for option, path in self._paths.items():
+            resolved = path.resolve()
+            if resolved in seen:
+                raise _InputError(f"{seen[resolved]} and {option}: the same file {path}")
+            seen[resolved] = option
+            if path.is_dir():
+                raise _InputError(f"{option}: {path} is a folder")
+            ancestor = resolved.parent
+            while not ancestor.exists():
+                ancestor = ancestor.parent
+            if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+                raise _InputError(f"{option}: cannot write {path} ({ancestor} is not a "
+                                  "writable folder)")
+
+    def temp(self, option: str):
+        """The temporary path to write ``option``'s file to (its folders are created)."""
+        import os  # noqa: PLC0415
+
+        path = self._paths[option]
+        missing = []
+        parent = path.parent
+        while not parent.exists():
+            missing.append(parent)
+            parent = parent.parent
+        for folder in reversed(missing):
+            folder.mkdir()
+            self._made_dirs.append(folder)
+        temp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
+        self._temps[option] = temp
+        return temp
+
+    def commit(self) -> list:
+        """Rename every temporary into place; return the final paths."""
+        import os  # noqa: PLC0415
+
+        for option, temp in self._temps.items():
+            os.replace(temp, self._paths[option])
+        self._temps.clear()
+        self._made_dirs.clear()
+        return list(self._paths.values())
+
+    def discard(self) -> None:
+        """Remove what was written (nothing after :meth:`commit`)."""
+        for temp in self._temps.values():
+            temp.unlink(missing_ok=True)
+        for folder in reversed(self._made_dirs):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        self._temps.clear()
+        self._made_dirs.clear()
+
+
+def _new_meshcat():
+    """A Meshcat server, without Drake's "listening" log line on stderr (``--meshcat`` prints
+    the URL on stdout), so that an input error found later is still the only stderr line."""
+    import logging  # noqa: PLC0415
+
+    from pydrake.geometry import Meshcat  # noqa: PLC0415
+
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        logger.setLevel(level)
+
+
 def _cmd_run(args) -> int:
+    """``pushviz run``: load and check everything, simulate, write the outputs atomically.
+
+    Exit status 0 / 1 (the run's success), 2 on bad input: one line on stderr and no output
+    file (see :class:`_Outputs`).
+    """
     import json  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
 
     from pushviz_drake.scenario import ScenarioError, load_scenario  # noqa: PLC0415
 
     try:
         scenario = load_scenario(args.scenario)
-    except ScenarioError as e:
+        outputs = _Outputs({"--html": args.html, "--plot": args.plot, "--json": args.json})
+    except (ScenarioError, _InputError) as e:
         return _error(str(e))
+    if scenario.mode == "kinematic" and (args.meshcat or args.html):
+        return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
     from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
+    from pushviz_drake.evaluation.gain_check import check_scenario_gains  # noqa: PLC0415
+
+    gain_check = check_scenario_gains(scenario)
+    if not gain_check.ok and (getattr(args, "strict_gains", False)
+                              or scenario.controller.strict_gains):
+        source = "--strict-gains" if getattr(args, "strict_gains", False) else \
+            "controller.strict_gains"
+        return _error(f"controller.k_rho/k_alpha/k_phi ({source}): {gain_check.summary()}")
+
+    def before_simulation():  # once every input check has passed
+        if not gain_check.ok:
+            print(f"{PROG}: warning: {gain_check.summary()}", file=sys.stderr, flush=True)
+        if not args.quiet:
+            print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
+                  f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)
 
     meshcat = None
     if args.meshcat or args.html:
-        from pydrake.geometry import Meshcat  # noqa: PLC0415
-
-        meshcat = Meshcat()
+        meshcat = _new_meshcat()
         if args.meshcat:
             print(f"Meshcat: {meshcat.web_url()}", flush=True)
-    if not args.quiet:
-        print(f"running {scenario.name} ({scenario.robots}, {scenario.mode} mode, up to "
-              f"{scenario.duration:g} s simulated)", file=sys.stderr, flush=True)
     try:
         result = run_scenario(scenario, meshcat=meshcat, record=bool(args.html),
-                              progress=not args.quiet)
-    except (TargetImageError, ValueError) as e:
+                              progress=not args.quiet, before_simulation=before_simulation)
+    except (TargetImageError, ValueError) as e:  # ScenarioError is a ValueError
         return _error(str(e))
     m = result.metrics
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
@@ -360,27 +483,104 @@ def _cmd_run(args) -> int:
         f"{m['final_yaw_error_deg']:.2f} deg, converged at {converged} s, "
         f"{m['sim_time_s']:.1f} s simulated in {m['wall_time_s']:.1f} s"
     )
-    if meshcat is not None:
-        from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
+    try:
+        if meshcat is not None:
+            from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
 
-        add_traces(meshcat, result)
-        if args.html:
-            print(f"wrote {write_replay_html(meshcat, args.html)}")
-    if args.plot:
-        from pushviz_drake.diagram import initial_image  # noqa: PLC0415
-        from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
+            add_traces(meshcat, result)
+            if args.html:
+                write_replay_html(meshcat, outputs.temp("--html"))
+        if args.plot:
+            from pushviz_drake.diagram import initial_image  # noqa: PLC0415
+            from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
 
-        path = plot_run(result, args.plot, footprint=result.footprint,
-                        initial_image=initial_image(scenario))
-        print(f"wrote {path}")
-    if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(m, indent=2) + "\n", encoding="utf-8")
+            plot_run(result, outputs.temp("--plot"), footprint=result.footprint,
+                     initial_image=initial_image(scenario))
+        if args.json:
+            outputs.temp("--json").write_text(json.dumps(m, indent=2) + "\n", encoding="utf-8")
+        written = outputs.commit()
+    except OSError as e:
+        return _error(f"writing the outputs: {' '.join(str(e).split())}")
+    finally:
+        outputs.discard()
+    for path in written:
         print(f"wrote {path}")
     if args.meshcat:
         input("Meshcat is still serving; press Enter to quit. ")
     return 0 if m["success"] else 1
+
+
+def _add_bench(subparsers) -> None:
+    p = subparsers.add_parser(
+        "bench",
+        help="run a suite of scenarios in parallel and summarise success and errors",
+        description=(
+            "Run every scenario of SUITE.yaml (a list of scenario files or a seeded generator, "
+            "see pushviz_drake.evaluation.suite) in parallel workers. Each finished scenario "
+            "leaves OUT/results/NAME.json at once; Ctrl-C keeps them, and running again with "
+            "the same --out resumes. At the end: OUT/results.csv, OUT/results.json and "
+            "OUT/summary.png. Exit status 0 when every scenario succeeded, 1 when some did "
+            "not, 2 on bad input, 130 when interrupted."
+        ),
+        formatter_class=_DefaultsFormatter,
+    )
+    p.add_argument("suite", metavar="SUITE.yaml", help="suite file")
+    p.add_argument("--jobs", type=int, default=2, help="parallel workers")
+    p.add_argument("--mode", choices=("rendered", "projected", "kinematic"), default=None,
+                   help="run every scenario in this mode (default: each scenario's own)")
+    p.add_argument("--out", default=None, help="output folder (default: pushviz-out/SUITE)")
+    p.add_argument("--executor", choices=("process", "ray"), default="process",
+                   help="local worker processes, or Ray tasks")
+    p.add_argument("--ray-address", default=None,
+                   help="Ray cluster address (default: start a local Ray instance)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _cmd_bench(args) -> int:
+    import signal  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from pushviz_drake.evaluation.batch import run_batch, summarize  # noqa: PLC0415
+    from pushviz_drake.evaluation.suite import load_suite  # noqa: PLC0415
+    from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
+
+    try:
+        name, scenarios = load_suite(args.suite)
+        out = Path(args.out or f"pushviz-out/{name}")
+        if not args.quiet:
+            print(f"suite {name}: {len(scenarios)} scenarios, {args.jobs} "
+                  f"{'Ray task slots' if args.executor == 'ray' else 'workers'}, output in "
+                  f"{out}", file=sys.stderr, flush=True)
+        # SIGTERM (a scheduler or kill) ends the batch as Ctrl-C does: results are kept.
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        try:
+            report = run_batch(scenarios, out, jobs=args.jobs, mode=args.mode,
+                               executor=args.executor, ray_address=args.ray_address,
+                               progress=not args.quiet)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+    except ScenarioError as e:
+        return _error(str(e))
+    s = summarize(report.records)
+    print(
+        f"{name}: {s['successes']}/{s['scenarios']} succeeded "
+        f"({100 * s['success_rate']:.1f} %), {s['could_not_run']} could not run; median "
+        f"final error {100 * s['median_position_error_m']:.2f} cm, "
+        f"{s['median_yaw_error_deg']:.2f} deg; median path / Dubins "
+        f"{s['median_path_ratio']:.2f}; {report.ran} run now, {report.skipped} resumed, "
+        f"{report.wall_time:.0f} s"
+    )
+    print(f"wrote {out / 'results.csv'}, {out / 'results.json'}, {out / 'summary.png'}")
+    if report.interrupted:
+        print(f"interrupted: {len(report.records)} of {len(scenarios)} results kept; run "
+              "the same command again to resume", file=sys.stderr)
+        return 130
+    return 0 if s["successes"] == s["scenarios"] else 1
 
 
 # --------------------------------------------------------------------------------------------
@@ -400,6 +600,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_check_gains(subparsers)
     _add_run(subparsers)
     _add_demo(subparsers)
+    _add_bench(subparsers)
     return parser
 
 

@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
-from pushviz_drake.core.approach import Phase
+from pushviz_drake.core.approach import STOP_REASONS, Phase
 from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features
@@ -41,7 +41,8 @@ from pushviz_drake.systems.features import CameraFeatureExtractor, ProjectedFeat
 from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY, KheperaPusherAdapter
 from pushviz_drake.systems.probe import ArmContactProbe, GroundTruthProbe
 
-#: Simulated time the run goes on after the servo has converged (robots stopped, settling).
+#: Simulated time the run goes on after the servo has converged or the robots were halted
+#: (robots stopped, settling; the logs show them at rest).
 SETTLE_TIME = 1.0
 
 
@@ -64,23 +65,37 @@ def pinhole_camera(scenario: Scenario) -> PinholeCamera:
 
 
 def load_rgb(path: str | Path) -> np.ndarray:
-    """An RGB uint8 image from a PNG/JPEG file."""
+    """An RGB uint8 image from a PNG/JPEG file. Raises TargetImageError (naming
+    ``object.target_image``) when the file cannot be read or decoded."""
     import cv2  # noqa: PLC0415
 
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    try:
+        data = np.fromfile(str(path), dtype=np.uint8)
+    except OSError as e:
+        raise TargetImageError(f"object.target_image: cannot read {path} ({e.strerror})") from None
+    # imdecode, unlike imread, fails without printing an OpenCV warning.
+    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
     if bgr is None:
-        raise TargetImageError(f"{path}: cannot read the target image")
+        raise TargetImageError(f"object.target_image: {path} is not a readable image file")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
 def target_image(scenario: Scenario) -> np.ndarray:
     """The task as the paper defines it: an image of the object at its target pose.
 
-    Read from ``object.target_image`` when given, else rendered from ``object.target_pose``
-    with the pushers out of the scene.
+    Read from ``object.target_image`` when given (it must have the camera's width and height),
+    else rendered from ``object.target_pose`` with the pushers out of the scene.
     """
     if scenario.object.target_image:
-        return load_rgb(scenario.object.target_image)
+        image = load_rgb(scenario.object.target_image)
+        c = scenario.camera
+        if image.shape[:2] != (c.height, c.width):
+            raise TargetImageError(
+                f"object.target_image: {scenario.object.target_image} is "
+                f"{image.shape[1]} x {image.shape[0]} px, the camera's images are "
+                f"{c.width} x {c.height} px"
+            )
+        return image
     return render_image(scenario, object_pose=scenario.object.target_pose, pushers=False)
 
 
@@ -119,8 +134,15 @@ def target_features(
             footprint=scene.footprint,
         )
     if not features.valid:
-        where = scenario.object.target_image or "the rendered target image"
-        raise TargetImageError(f"{where}: no object detected (are its markers in view?)")
+        if scenario.object.target_image:
+            raise TargetImageError(
+                f"object.target_image: no object detected in {scenario.object.target_image} "
+                "(its top-face markers must be visible)"
+            )
+        raise TargetImageError(
+            "object.target_pose: no object detected in the rendered target image (are its "
+            "markers in view?)"
+        )
     return features, image
 
 
@@ -194,6 +216,23 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
             raise ScenarioError(f"pushers.{name}: overlaps the object at its initial pose")
 
 
+def selection_settings(scenario: Scenario) -> dict:
+    """The keyword arguments of ``select_task`` (and of the DirectionAndPointSelector) from
+    the scenario's controller and pusher settings: gains, mu, delta_gamma, margin, directions,
+    pusher_radius."""
+    k = scenario.controller
+    return dict(
+        gains=Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi),
+        mu=pushing_mu(scenario),
+        delta_gamma=math.radians(k.delta_gamma_deg),
+        margin=math.radians(k.direction_margin_deg),
+        directions=k.directions,
+        pusher_radius=(
+            scenario.arms.tip_radius if scenario.robots == "dual_arm" else scenario.pushers.radius
+        ),
+    )
+
+
 def controller_side(
     scenario: Scenario, *, target: ImageFeatures, footprint: np.ndarray
 ) -> tuple[DirectionAndPointSelector, VisualServoController, KheperaPusherAdapter]:
@@ -202,18 +241,11 @@ def controller_side(
     ``footprint``: the object's footprint in its own frame (m)."""
     k, p = scenario.controller, scenario.pushers
     period = 1.0 / scenario.camera.rate_hz
-    gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
+    settings = selection_settings(scenario)
+    gains = settings["gains"]
     arms = scenario.robots == "dual_arm"
     selector = DirectionAndPointSelector(
-        period=period,
-        target_features=target,
-        footprint=footprint,
-        gains=gains,
-        mu=pushing_mu(scenario),
-        delta_gamma=math.radians(k.delta_gamma_deg),
-        margin=math.radians(k.direction_margin_deg),
-        directions=k.directions,
-        pusher_radius=scenario.arms.tip_radius if arms else p.radius,
+        period=period, target_features=target, footprint=footprint, **settings
     )
     servo = VisualServoController(
         period=period,
@@ -233,6 +265,7 @@ def controller_side(
         wheel_radius=p.wheel_radius,
         axle_length=p.axle_length,
         k_omega=k.k_omega,
+        k_contact=k.k_contact,
         speed_scale=k.speed_scale,
         max_speed=k.max_speed,
         approach_speed=k.approach_speed,
@@ -327,7 +360,12 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
                 pusher_layouts=scene.pusher_layouts,
             )
         )
-        builder.Connect(scene.camera.color_image_output_port(), source.GetInputPort("color_image"))
+        image = scene.camera.color_image_output_port()
+        if scenario.faults.image_faults:
+            image_faults = builder.AddSystem(_image_faults(scenario))
+            builder.Connect(image, image_faults.get_input_port())
+            image = image_faults.get_output_port()
+        builder.Connect(image, source.GetInputPort("color_image"))
     else:
         source = builder.AddSystem(
             ProjectedFeatureSource(
@@ -354,6 +392,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         for system in controller_side(scenario, target=target, footprint=scene.footprint)
     )
     features = source.GetOutputPort("features")
+    f = scenario.faults
+    if f.feature_faults or (f.occluder_width_px > 0 and not rendered):
+        feature_faults = builder.AddSystem(_feature_faults(scenario, scene, rendered))
+        builder.Connect(features, feature_faults.get_input_port())
+        features = feature_faults.get_output_port()
     builder.Connect(features, selector.GetInputPort("features"))
     builder.Connect(features, controller.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), controller.GetInputPort("selection"))
@@ -361,8 +404,21 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(controller.GetOutputPort("servo"), adapter.GetInputPort("servo"))
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
-    for i, port in enumerate(scene.wheel_speed_ports):
-        builder.Connect(adapter.GetOutputPort(f"wheel_speeds_{i}"), port)
+    if scene.wheel_speed_ports:  # Khepera: wheel commands, through the wheel faults if any
+        wheels = [adapter.GetOutputPort(f"wheel_speeds_{i}") for i in (0, 1)]
+        if f.contact_loss_robot >= 0 and f.contact_loss_duration > 0:
+            from pushviz_drake.systems.faults import WheelFaults  # noqa: PLC0415
+
+            wheel_faults = builder.AddSystem(WheelFaults(
+                robot=f.contact_loss_robot, start=f.contact_loss_start,
+                duration=f.contact_loss_duration, speed=f.contact_loss_speed,
+                wheel_radius=scenario.pushers.wheel_radius,
+            ))
+            for i in (0, 1):
+                builder.Connect(wheels[i], wheel_faults.GetInputPort(f"wheel_speeds_in_{i}"))
+            wheels = [wheel_faults.GetOutputPort(f"wheel_speeds_{i}") for i in (0, 1)]
+        for port, command in zip(scene.wheel_speed_ports, wheels, strict=True):
+            builder.Connect(command, port)
     arm_iks = add_arm_iks(builder, scenario, scene, adapter) if scene.arm_instances else ()
 
     probe = builder.AddSystem(
@@ -420,6 +476,43 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
     )
 
 
+def _occluder(scenario: Scenario):
+    from pushviz_drake.perception.faults import Occluder  # noqa: PLC0415
+
+    f = scenario.faults
+    return Occluder(width_px=f.occluder_width_px, start_px=f.occluder_start_px,
+                    speed_px_s=f.occluder_speed_px_s, start_time=f.occluder_start_time)
+
+
+def _image_faults(scenario: Scenario):
+    from pushviz_drake.systems.faults import ImageFaults  # noqa: PLC0415
+
+    f = scenario.faults
+    system = ImageFaults(period=1.0 / scenario.camera.rate_hz, seed=scenario.random_seed,
+                         brightness=f.brightness, blur_px=f.blur_px, noise=f.image_noise,
+                         occluder=_occluder(scenario))
+    system.set_name("image_faults")
+    return system
+
+
+def _feature_faults(scenario: Scenario, scene: PushScene, rendered: bool):
+    """Frame and point faults; the occluder here only in projected mode (rendered: painted
+    into the image by ImageFaults, so the extractor finds what is left)."""
+    from pushviz_drake.perception.faults import Occluder  # noqa: PLC0415
+    from pushviz_drake.systems.faults import FeatureFaults  # noqa: PLC0415
+
+    f = scenario.faults
+    system = FeatureFaults(
+        period=1.0 / scenario.camera.rate_hz, seed=scenario.random_seed,
+        object_layout=scene.object_layout, footprint=scene.footprint,
+        pusher_layouts=scene.pusher_layouts, drop_rate=f.drop_rate, latency=f.latency,
+        pixel_noise_px=f.pixel_noise_px,
+        occluder=Occluder() if rendered else _occluder(scenario),
+    )
+    system.set_name("feature_faults")
+    return system
+
+
 @dataclass
 class RunResult:
     """Everything a run produced. Arrays are sampled once per camera frame."""
@@ -443,6 +536,8 @@ class RunResult:
     #: How the run ended: "converged" (servo within tolerance), "stopped" (a stall with no
     #: re-selection left: robots halted) or "timeout" (the scenario's duration ran out).
     termination: str = "timeout"
+    #: For "stopped": "stalled" or "lost sight" (see core.approach.STOP_REASONS); else "".
+    stop_reason: str = ""
     selection_message: str = ""
     selection: object | None = None
     #: Number of selections made (1 + the re-selections after stalls).
@@ -493,17 +588,33 @@ class _Progress:
 
 
 def run_scenario(
-    scenario: Scenario, *, meshcat=None, record: bool = False, progress: bool = False
+    scenario: Scenario,
+    *,
+    meshcat=None,
+    record: bool = False,
+    progress: bool = False,
+    before_simulation=None,
 ) -> RunResult:
     """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
 
     ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
-    print a progress line on stderr.
+    print a progress line on stderr. ``before_simulation``: called without arguments once the
+    diagram is built (the layout and the target image have passed their checks), before the
+    first step. Raises ScenarioError (layout) or TargetImageError (target image) before
+    simulating anything. ``mode: kinematic`` scenarios go to
+    :func:`pushviz_drake.kinematic_run.run_kinematic` (no diagram; ``meshcat`` unused).
     """
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
 
+    if scenario.mode == "kinematic":
+        from pushviz_drake.kinematic_run import run_kinematic  # noqa: PLC0415
+
+        return run_kinematic(scenario, before_simulation=before_simulation)
+
     wall_start = time.perf_counter()
     built = build_diagram(scenario, meshcat=meshcat)
+    if before_simulation is not None:
+        before_simulation()
     diagram = built.diagram
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -536,8 +647,10 @@ def run_scenario(
             if t - done_at[0] >= SETTLE_TIME:
                 return EventStatus.ReachedTermination(diagram, "converged")
         if phase == Phase.STOPPED:
-            stopped_at.append(t)
-            return EventStatus.ReachedTermination(diagram, "stopped")
+            if not stopped_at:
+                stopped_at.append(t)
+            if t - stopped_at[0] >= SETTLE_TIME:
+                return EventStatus.ReachedTermination(diagram, "stopped")
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -566,6 +679,7 @@ def run_scenario(
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
         termination="converged" if done_at else "stopped" if stopped_at else "timeout",
+        stop_reason=STOP_REASONS[int(built.adapter.stop_reason_index(adapter_context))],
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,

@@ -11,6 +11,8 @@ points) only.
 
 
 import dataclasses
+import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -162,6 +164,10 @@ class ControllerConfig:
     k_phi: float = 0.4
     #: Heading gain of (64) (1/s). Paper: 2.
     k_omega: float = 2.0
+    #: Gap-closing gain (1/s): a pushing robot more than 5 mm behind its contact position
+    #: (after slip, or knocked off the object) speeds up by k_contact times the gap. Not in
+    #: the paper; 0 turns it off.
+    k_contact: float = 0.5
     #: Robot speed per image speed (m/s per px/s): the documented gain of the design's units
     #: rule. 0.001 sends 1 px/s as 1 mm/s, the paper's Khepera setting.
     speed_scale: float = 0.001
@@ -202,6 +208,64 @@ class ControllerConfig:
     lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
+    #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),
+    #: (46) for the scenario's camera and task before simulating (see
+    #: :mod:`pushviz_drake.evaluation.gain_check`) and warns about each failing one; true makes
+    #: a failing condition an error (exit status 2, nothing simulated or written).
+    strict_gains: bool = False
+
+
+@dataclass
+class FaultConfig:
+    """Faults injected on the plant's side (the controller is not told). All off by default.
+
+    Image faults (``rendered`` mode; they act on the RGB image the extractor gets):
+    ``brightness``, ``blur_px``, ``image_noise``. Point and frame faults (both modes):
+    ``pixel_noise_px``, ``drop_rate``, ``latency``. The occluder: a dark vertical bar moving
+    across the image, painted over the image in rendered mode, hiding every marker it covers
+    in projected mode. Physical faults: ``pusher_friction`` (the real box-pusher friction;
+    the controller still plans with ``object.friction_pusher``), a heavier box is simply
+    ``object.mass``, and ``contact_loss_*`` (one robot pulled off the object for a while).
+    Random draws come from ``random_seed`` and the frame number (runs repeat exactly).
+    """
+
+    #: Intensity gain of the image (1: none; 0.5 darker, 1.5 brighter, clipped at 255).
+    brightness: float = 1.0
+    #: Standard deviation (px) of a Gaussian blur of the image (0: none).
+    blur_px: float = 0.0
+    #: Standard deviation (grey levels of 0-255) of Gaussian noise added to the image.
+    image_noise: float = 0.0
+    #: Standard deviation (px) of Gaussian noise on each coordinate of every detected marker
+    #: corner (the detector's localisation noise).
+    pixel_noise_px: float = 0.0
+    #: Probability that a frame is lost (no features that frame).
+    drop_rate: float = 0.0
+    #: Delay (s) between taking an image and its features reaching the controller (rounded
+    #: to whole frames).
+    latency: float = 0.0
+    #: Occluder: width (px; 0: none), left edge at start_time (px from the image's left),
+    #: speed (px/s, positive to the right), and the time (s) it appears.
+    occluder_width_px: float = 0.0
+    occluder_start_px: float = 0.0
+    occluder_speed_px_s: float = 0.0
+    occluder_start_time: float = 0.0
+    #: Real object-pusher friction coefficient in the plant (0: object.friction_pusher).
+    pusher_friction: float = 0.0
+    #: Robot (0 or 1; -1: none) driven backwards at contact_loss_speed (m/s) from
+    #: contact_loss_start (s) for contact_loss_duration (s), whatever it is commanded.
+    contact_loss_robot: int = -1
+    contact_loss_start: float = 0.0
+    contact_loss_duration: float = 0.0
+    contact_loss_speed: float = 0.05
+
+    @property
+    def image_faults(self) -> bool:
+        return (self.brightness != 1.0 or self.blur_px > 0 or self.image_noise > 0
+                or self.occluder_width_px > 0)
+
+    @property
+    def feature_faults(self) -> bool:
+        return self.pixel_noise_px > 0 or self.drop_rate > 0 or self.latency > 0
 
 
 @dataclass
@@ -219,8 +283,9 @@ class Scenario:
     name: str = "scenario"
     #: "khepera" (two differential-drive bases) or "dual_arm" (two 7-DOF arms, ``arms``).
     robots: str = "khepera"
-    #: "rendered" (RGB images + OpenCV) or "projected" (exact pinhole projection of the
-    #: markers, no rendering).
+    #: "rendered" (RGB images + OpenCV), "projected" (exact pinhole projection of the
+    #: markers, no rendering) or "kinematic" (the object as the unicycle (7), no contact
+    #: physics and no robots; see pushviz_drake.kinematic_run).
     mode: str = "rendered"
     object: ObjectConfig = field(default_factory=ObjectConfig)
     pushers: PusherConfig = field(default_factory=PusherConfig)
@@ -229,27 +294,23 @@ class Scenario:
     camera: CameraConfig = field(default_factory=CameraConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     success: SuccessConfig = field(default_factory=SuccessConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
     #: Simulated time limit (s).
     duration: float = 120.0
     #: Plant time step (s).
-    time_step: float = 0.005
+    time_step: float = 0.01
     random_seed: int = 0
 
 
 ROBOTS = ("khepera", "dual_arm")
-MODES = ("rendered", "projected")
+MODES = ("rendered", "projected", "kinematic")
 SHAPES = ("box", "polygon")
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file. Raises ScenarioError with a one-line message."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such scenario file")
-    try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
-    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
-        raise ScenarioError(f"{path}: {_schema_message(e)}") from None
+    scenario = load_typed_file(path, Scenario, "scenario")
     if scenario.object.target_image:
         image = Path(scenario.object.target_image)
         if not image.is_absolute():
@@ -258,19 +319,43 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario
 
 
+def load_typed_file(path: Path, schema, kind: str):
+    """``yaml_load_typed`` of file ``path`` into dataclass ``schema``; a missing file or a
+    schema failure raises ScenarioError with a one-line message naming the field."""
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such {kind} file")
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path))
+    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError/yaml errors
+        text = path.read_text(encoding="utf-8", errors="replace")
+        raise ScenarioError(f"{path}: {_schema_message(e, text, schema)}") from None
+
+
 def load_scenario_text(text: str) -> Scenario:
     """Load and validate a scenario from a YAML string."""
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:
-        raise ScenarioError(_schema_message(e)) from None
+        raise ScenarioError(_schema_message(e, text)) from None
     validate_scenario(scenario)
     return scenario
 
 
-def _schema_message(error: Exception) -> str:
-    """One line from a yaml_load_typed failure (some carry no text, e.g. a section given as a
-    scalar such as ``object: ""``)."""
+def _schema_message(error: Exception, text: str, schema=None) -> str:
+    """One line for a yaml_load_typed failure: ``field.path: problem`` when the document parses
+    as YAML and :func:`_schema_problem` finds the offending field, else the parser's message
+    (malformed YAML: it gives the line and column), else a generic text (some failures carry
+    none)."""
+    import yaml  # noqa: PLC0415 (PyYAML, which pydrake's yaml_load_typed uses)
+
+    try:
+        data = yaml.safe_load(text)
+    except Exception:  # noqa: BLE001 (YAMLError, or e.g. ValueError for a bad timestamp)
+        data = _UNPARSED
+    if data is not _UNPARSED:
+        problem = _schema_problem(data, schema or Scenario, "")
+        if problem:
+            return problem
     message = " ".join(str(error).split())
     return message or (
         f"does not match the scenario schema ({type(error).__name__}; a section such as "
@@ -278,13 +363,131 @@ def _schema_message(error: Exception) -> str:
     )
 
 
+_UNPARSED = object()
+
+
+def _short(value) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _converts(kind, text: str) -> bool:
+    try:
+        kind(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _schema_problem(data, schema, path: str) -> str | None:
+    """The first field of ``data`` (parsed YAML) that does not fit ``schema`` (a dataclass or
+    a field type), as ``path: problem``; None when nothing is found."""
+    where = path or "the scenario"
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(data, dict):
+            return f"{where}: expected a mapping of fields, got {_short(data)}"
+        hints = typing.get_type_hints(schema)
+        names = [f.name for f in dataclasses.fields(schema)]
+        for key in data:
+            if key not in names:
+                return (f"{path + '.' if path else ''}{key}: unknown field (known: "
+                        f"{', '.join(names)})")
+        for key, value in data.items():
+            problem = _schema_problem(value, hints[key], f"{path + '.' if path else ''}{key}")
+            if problem:
+                return problem
+        return None
+    if typing.get_origin(schema) is list:
+        if not isinstance(data, list):
+            return f"{where}: expected a list, got {_short(data)}"
+        (item,) = typing.get_args(schema)
+        for i, value in enumerate(data):
+            problem = _schema_problem(value, item, f"{path}[{i}]")
+            if problem:
+                return problem
+        return None
+    if schema is float:  # yaml_load_typed also takes text that float() reads, e.g. 1e3
+        ok = isinstance(data, int | float) and not isinstance(data, bool) or (
+            isinstance(data, str) and _converts(float, data))
+        return None if ok else f"{where}: expected a number, got {_short(data)}"
+    if schema is int:
+        ok = (isinstance(data, int) and not isinstance(data, bool)) or (
+            isinstance(data, float) and data.is_integer()) or (
+            isinstance(data, str) and _converts(int, data))
+        return None if ok else f"{where}: expected an integer, got {_short(data)}"
+    if schema is bool:
+        return None if isinstance(data, bool) else \
+            f"{where}: expected true or false, got {_short(data)}"
+    if schema is str:
+        return None if isinstance(data, str) else f"{where}: expected a string, got {_short(data)}"
+    return None
+
+
 def _require(condition: bool, name: str, problem: str) -> None:
     if not condition:
         raise ScenarioError(f"{name}: {problem}")
 
 
+def _non_finite_field(value, path: str) -> str | None:
+    """The first float field under ``value`` (a dataclass tree) that is NaN or infinite."""
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            found = _non_finite_field(getattr(value, f.name), f"{path + '.' if path else ''}"
+                                      f"{f.name}")
+            if found:
+                return found
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            found = _non_finite_field(item, f"{path}[{i}]")
+            if found:
+                return found
+    elif isinstance(value, float) and not math.isfinite(value):
+        return path
+    return None
+
+
+def _check_footprint_on_table(s: Scenario) -> None:
+    """The object's footprint (a simple convex polygon) lies on the table top at its initial
+    and target pose."""
+    from pushviz_drake.scene.object_model import footprint_vertices  # noqa: PLC0415
+    from pushviz_drake.scene.table import TABLE_SIZE  # noqa: PLC0415
+
+    o = s.object
+    try:
+        footprint = footprint_vertices(o)
+    except ValueError as e:  # zero area (e.g. a self-intersecting "bow tie"), non-convex
+        message = str(e)
+        raise ScenarioError(
+            message if message.startswith("object.") else
+            f"object.vertices: {message}: the footprint must be a simple convex polygon"
+        ) from None
+    half_x, half_y = 0.5 * TABLE_SIZE[0], 0.5 * TABLE_SIZE[1]
+    for name in ("initial_pose", "target_pose"):
+        if name == "target_pose" and o.target_image:
+            continue  # the target image defines the task; target_pose only scores the run
+        pose = getattr(o, name)
+        c, si = math.cos(math.radians(pose.yaw_deg)), math.sin(math.radians(pose.yaw_deg))
+        x = pose.x + c * footprint[:, 0] - si * footprint[:, 1]
+        y = pose.y + si * footprint[:, 0] + c * footprint[:, 1]
+        _require(
+            bool((abs(x) <= half_x).all() and (abs(y) <= half_y).all()),
+            f"object.{name}",
+            f"the object's footprint does not fit on the {TABLE_SIZE[0]:g} x {TABLE_SIZE[1]:g} m "
+            f"table (it spans x [{x.min():.3g}, {x.max():.3g}] m, y [{y.min():.3g}, "
+            f"{y.max():.3g}] m; the table top is |x| <= {half_x:g}, |y| <= {half_y:g})",
+        )
+
+
 def validate_scenario(s: Scenario) -> None:
-    """Check values the schema cannot express. Raises ScenarioError naming the field."""
+    """Check values the schema cannot express. Raises ScenarioError naming the field.
+
+    Besides the per-field ranges: every number must be finite, a polygon footprint must be a
+    simple convex polygon, the footprint must lie on the table top at the initial and target
+    pose, and a ``target_image`` file must exist. The camera view of the start layout is checked
+    when the diagram is built (:func:`pushviz_drake.diagram.check_layout`).
+    """
+    non_finite = _non_finite_field(s, "")
+    _require(non_finite is None, str(non_finite), "must be a finite number")
     _require(s.robots in ROBOTS, "robots", f"must be one of {ROBOTS}, got {s.robots!r}")
     _require(s.mode in MODES, "mode", f"must be one of {MODES}, got {s.mode!r}")
     o = s.object
@@ -333,6 +536,7 @@ def validate_scenario(s: Scenario) -> None:
              "must be in [0, 30)")
     _require(0 < k.delta_gamma_deg < 45, "controller.delta_gamma_deg", "must be in (0, 45)")
     _require(k.terminal_radius_px >= 0, "controller.terminal_radius_px", "must be >= 0")
+    _require(k.k_contact >= 0, "controller.k_contact", "must be >= 0")
     _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
     _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
@@ -340,8 +544,23 @@ def validate_scenario(s: Scenario) -> None:
              f"must be one of {', '.join(DIRECTION_MODES)}")
     _require(s.duration > 0, "duration", "must be positive")
     _require(0 < s.time_step <= 0.01, "time_step", "must be in (0, 0.01]")
+    f = s.faults
+    _require(f.brightness > 0, "faults.brightness", "must be positive")
+    for name in ("blur_px", "image_noise", "pixel_noise_px", "latency", "occluder_width_px",
+                 "occluder_start_time", "pusher_friction", "contact_loss_start",
+                 "contact_loss_duration", "contact_loss_speed"):
+        _require(getattr(f, name) >= 0, f"faults.{name}", "must be >= 0")
+    _require(0 <= f.drop_rate <= 1, "faults.drop_rate", "must be in [0, 1]")
+    _require(f.contact_loss_robot in (-1, 0, 1), "faults.contact_loss_robot",
+             "must be 0, 1 or -1 (none)")
+    _require(f.contact_loss_robot < 0 or s.robots == "khepera", "faults.contact_loss_robot",
+             "pulls a Khepera robot off the object: needs robots: khepera")
     _require(s.success.position_tolerance > 0, "success.position_tolerance", "must be positive")
     _require(s.success.yaw_tolerance_deg > 0, "success.yaw_tolerance_deg", "must be positive")
+    _check_footprint_on_table(s)
+    if o.target_image:
+        _require(Path(o.target_image).is_file(), "object.target_image",
+                 f"no such file: {o.target_image}")
 
 
 def replace(s: Scenario, **changes) -> Scenario:

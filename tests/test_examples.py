@@ -69,3 +69,25 @@ def test_the_hand_built_dual_arm_diagram_runs(capsys):
     assert "final error:" in out
     rho = float(out.splitlines()[1].split("rho_bar =")[1].split("px")[0])
     assert rho == pytest.approx(127.0, abs=2.0)  # the paper's initial image state
+
+
+def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("paper_fig7", EXAMPLES / "paper_fig7.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = tmp_path / "fig7.png"
+    results = module.main(["--out", str(out)])
+    assert out.stat().st_size > 20_000
+    printed = capsys.readouterr().out
+    assert printed.count("converged") >= 5 and "Dubins" in printed
+    # Rows (a) and (b), the chosen direction, park from 0 and 90 deg, in either camera.
+    for row in (0, 1):
+        for column in (0, 1):
+            r = results[(row, column)]
+            assert r.converged and r.position_error < 0.02, (row, column)
+            assert abs(math.degrees(r.yaw_error)) < 2.0
+    # Row (c): the arbitrary direction takes a longer path from 0 deg and does not park from
+    # 90 deg.
+    straight = module.path_length(results[(0, 0)].poses[:, :2])
+    assert module.path_length(results[(2, 0)].poses[:, :2]) > 1.1 * straight
+    assert not results[(2, 1)].converged

@@ -73,7 +73,9 @@ def add_push_scene(builder, scenario: Scenario, *, camera: bool = True,
     )
     mu = per_geometry_friction(
         friction_table=scenario.object.friction_table,
-        friction_pusher=scenario.object.friction_pusher,
+        # The plant's real box-pusher friction (a fault may lower it below what the controller
+        # plans with).
+        friction_pusher=scenario.faults.pusher_friction or scenario.object.friction_pusher,
     )
     if scenario.robots == "dual_arm":
         return _add_dual_arm_scene(

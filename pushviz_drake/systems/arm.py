@@ -11,6 +11,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pushviz_drake.core.angles import motion_frame_axes, rotate
 from pushviz_drake.core.approach import (
     CONTACT_TOLERANCE,
+    STOP_REASONS,
     Phase,
     approach_targets,
     assign_pushers,
@@ -46,10 +47,13 @@ ARM_TELEMETRY = (
     "vy_1",
     "out_of_reach_0",
     "out_of_reach_1",
+    "seen",
+    "stop_reason",
 )
 # Discrete state layout, as the Khepera adapter's: phase, arm taking P_L (-1: not assigned),
 # selection number, stall window start time and value, last time everything was seen.
-_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN = range(6)
+# Then why STOPPED was entered (an index into STOP_REASONS, as the Khepera adapter's).
+_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN, _REASON = range(7)
 #: Arrival tolerances (m): above the standoff point (travel height, where the marker's
 #: parallax is largest), at it (contact height), and tip height.
 TRAVEL_TOLERANCE = 0.03
@@ -178,7 +182,7 @@ class ArmPusherAdapter(LeafSystem):
             self.DeclareVectorInputPort(name=f"arm_status_{i}", size=4) for i in (0, 1)
         )
         self._mode = self.DeclareDiscreteState(
-            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan])
+            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan, 0.0])
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -384,10 +388,11 @@ class ArmPusherAdapter(LeafSystem):
         if phase in (Phase.DONE, Phase.STOPPED):
             return
         now = context.get_time()
-        if features.valid and all(p.valid for p in features.pushers):
+        if _all_seen(features):
             mode[_SEEN] = now
         elif now - (0.0 if np.isnan(mode[_SEEN]) else mode[_SEEN]) > self._lost_timeout:
             mode[_PHASE] = float(Phase.STOPPED)
+            mode[_REASON] = float(STOP_REASONS.index("lost sight"))
             discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
             return
         if selection is None or not features.valid:
@@ -419,6 +424,8 @@ class ArmPusherAdapter(LeafSystem):
             if stalled:
                 reselections = status.count - 1
                 phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
+                if phase == Phase.STOPPED:
+                    mode[_REASON] = float(STOP_REASONS.index("stalled"))
                 mode[_WINDOW_T : _WINDOW_V + 1] = np.nan
         elif arrived:  # TRAVEL, ALIGN, CONTACT
             phase = Phase(int(phase) + 1)
@@ -453,5 +460,16 @@ class ArmPusherAdapter(LeafSystem):
                 *commands.velocity[1],
                 self._status[0].Eval(context)[2],
                 self._status[1].Eval(context)[2],
+                float(_all_seen(self._features.Eval(context))),
+                context.get_discrete_state(self._mode).GetAtIndex(_REASON),
             ]
         )
+
+    def stop_reason_index(self, context) -> int:
+        """Index into STOP_REASONS of why this adapter halted the arms (0: it did not)."""
+        return int(context.get_discrete_state(self._mode).GetAtIndex(_REASON))
+
+
+def _all_seen(features: ImageFeatures) -> bool:
+    """The object and both tools seen in this frame."""
+    return features.valid and all(p.valid for p in features.pushers)
