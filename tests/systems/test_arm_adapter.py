@@ -77,7 +77,7 @@ def _context(adapter, tips, *, phase, servo=None, heights=(CONTACT_HEIGHT,) * 2)
             context, np.array([heights[i], 1.0, 0.0, 0.3])
         )
     context.get_mutable_discrete_state(0).SetFromVector([float(phase), 0.0, 1.0, np.nan,
-                                                         np.nan, np.nan])
+                                                         np.nan, np.nan, 0.0])
     return context, selection
 
 
