@@ -106,11 +106,13 @@ def test_more_starts_park_the_box_projected(name):
     _assert_arms_clean(result)
 
 
-#: The starts also run rendered (about 7 minutes of wall time each on 2 cores).
+#: The starts also run rendered (about 7 minutes of wall time each on 2 cores: ``long``
+#: tests, run with ``pytest -m long``, outside the default suite's time budget).
 RENDERED_STARTS = ("s_curve", "straight", "turn_left_20")
 
 
 @pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(1800)
 @pytest.mark.parametrize("name", RENDERED_STARTS)
 def test_more_starts_park_the_box_rendered(name):
@@ -127,7 +129,9 @@ SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
 
 @pytest.mark.slow
 @pytest.mark.timeout(1800)
-@pytest.mark.parametrize("mode", ["projected", "rendered"])
+@pytest.mark.parametrize(
+    "mode", ["projected", pytest.param("rendered", marks=pytest.mark.long)]
+)
 def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy(mode):
     scenario = _paper(mode)
     scenario.name = "dual_arm_fig15_anisotropic"
