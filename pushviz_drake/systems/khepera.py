@@ -46,6 +46,8 @@ KHEPERA_TELEMETRY = (
     "seen",
     "stop_reason",
 )
+#: Turn rate (rad/s) of a robot whose marker is not found during the approach.
+SEARCH_TURN_RATE = 0.3
 #: Gap (m) between a pushing robot and its contact position below which the gap-closing term
 #: (``k_contact``) does nothing.
 CONTACT_DEADBAND = 0.005
@@ -94,7 +96,8 @@ class KheperaPusherAdapter(LeafSystem):
     once they are clear of the object and the new selection is there, the approach starts
     again (TRAVEL). After ``max_reselections`` re-selections a further stall ends in STOPPED
     (robots halted), and so does losing sight of the object or of a robot for more than
-    ``lost_timeout`` seconds (a robot whose marker is not seen gets no command meanwhile).
+    ``lost_timeout`` seconds (meanwhile a robot whose marker is not found turns slowly on the
+    spot during the approach, at ``SEARCH_TURN_RATE``, and is not driven).
     The approach is planned in the
     object frame, reached through the measured object homography (pusher markers and the
     object's top face share one plane). Which pusher takes which pushing point is decided at
@@ -222,6 +225,9 @@ class KheperaPusherAdapter(LeafSystem):
             which = 0 if robot == role else 1  # 0: P_L, 1: P_R
             pusher = features.pushers[robot]
             if not pusher.valid:
+                # Its marker is not found (seen edge-on from a low camera, say): turn slowly
+                # on the spot, which changes how the marker looks without driving blind.
+                omega[robot] = SEARCH_TURN_RATE
                 continue
             position = apply_homography(H_inv, pusher.position)
             heading = unmap_direction(H, position, pusher.heading)

@@ -14,7 +14,7 @@ from pushviz_drake.core.kinematic_loop import pose_matrix
 from pushviz_drake.core.selection import select_task
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
-from pushviz_drake.systems.khepera import KheperaPusherAdapter
+from pushviz_drake.systems.khepera import SEARCH_TURN_RATE, KheperaPusherAdapter
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
@@ -81,10 +81,10 @@ def test_a_robot_seen_throughout_keeps_travelling():
 
 
 @pytest.mark.parametrize("seconds", [LOST_TIMEOUT - 0.5])
-def test_a_robot_unseen_for_less_than_the_timeout_waits_uncommanded(seconds):
+def test_a_robot_unseen_for_less_than_the_timeout_is_not_driven_and_turns_to_search(seconds):
     phase, commands = _run(second_robot_seen=False, seconds=seconds)
     assert phase == Phase.TRAVEL
-    assert commands.v[1] == 0.0 and commands.omega[1] == 0.0
+    assert commands.v[1] == 0.0 and commands.omega[1] == SEARCH_TURN_RATE
 
 
 def test_a_robot_unseen_for_longer_than_the_timeout_halts_both():
