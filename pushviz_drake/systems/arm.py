@@ -22,6 +22,18 @@ from pushviz_drake.core.pusher_kinematics import finger_tip_velocities
 from pushviz_drake.core.stall import StallWindow, stall_step
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+from pushviz_drake.systems.push_phases import (
+    COUNT,
+    PHASE,
+    REASON,
+    ROLE,
+    SEEN,
+    WINDOW_T,
+    WINDOW_V,
+    PushPhases,
+    all_seen,
+    initial_mode,
+)
 
 
 @dataclass(frozen=True)
@@ -50,10 +62,6 @@ ARM_TELEMETRY = (
     "seen",
     "stop_reason",
 )
-# Discrete state layout, as the Khepera adapter's: phase, arm taking P_L (-1: not assigned),
-# selection number, stall window start time and value, last time everything was seen.
-# Then why STOPPED was entered (an index into STOP_REASONS, as the Khepera adapter's).
-_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN, _REASON = range(7)
 #: Arrival tolerances (m): above the standoff point (travel height, where the marker's
 #: parallax is largest), at it (contact height), and tip height.
 TRAVEL_TOLERANCE = 0.03
@@ -85,7 +93,7 @@ def approach_velocity(position, goal, *, max_speed: float, gain: float = APPROAC
     return error / distance * min(max_speed, gain * distance)
 
 
-class ArmPusherAdapter(LeafSystem):
+class ArmPusherAdapter(PushPhases, LeafSystem):
     """Two finger tips on arms: approach, then push with (5) and (65)-(67).
 
     .. pydrake_system::
@@ -182,7 +190,7 @@ class ArmPusherAdapter(LeafSystem):
             self.DeclareVectorInputPort(name=f"arm_status_{i}", size=4) for i in (0, 1)
         )
         self._mode = self.DeclareDiscreteState(
-            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan, 0.0])
+            initial_mode()
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -375,24 +383,20 @@ class ArmPusherAdapter(LeafSystem):
         return forward, omega, lateral
 
     # -- events and outputs ----------------------------------------------------------------
-    def _mode_of(self, context) -> tuple[Phase, int]:
-        mode = context.get_discrete_state(self._mode).get_value()
-        return Phase(int(mode[_PHASE])), int(mode[_ROLE])
-
     def _update(self, context, discrete_state):
         mode = context.get_discrete_state(self._mode).get_value().copy()
-        phase, role, count = Phase(int(mode[_PHASE])), int(mode[_ROLE]), int(mode[_COUNT])
+        phase, role, count = Phase(int(mode[PHASE])), int(mode[ROLE]), int(mode[COUNT])
         status = self._selection.Eval(context)
         selection = status.selection
         features = self._features.Eval(context)
         if phase in (Phase.DONE, Phase.STOPPED):
             return
         now = context.get_time()
-        if _all_seen(features):
-            mode[_SEEN] = now
-        elif now - (0.0 if np.isnan(mode[_SEEN]) else mode[_SEEN]) > self._lost_timeout:
-            mode[_PHASE] = float(Phase.STOPPED)
-            mode[_REASON] = float(STOP_REASONS.index("lost sight"))
+        if all_seen(features):
+            mode[SEEN] = now
+        elif now - (0.0 if np.isnan(mode[SEEN]) else mode[SEEN]) > self._lost_timeout:
+            mode[PHASE] = float(Phase.STOPPED)
+            mode[REASON] = float(STOP_REASONS.index("lost sight"))
             discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
             return
         if selection is None or not features.valid:
@@ -410,8 +414,8 @@ class ArmPusherAdapter(LeafSystem):
         elif phase == Phase.PUSH:
             window = (
                 None
-                if np.isnan(mode[_WINDOW_T])
-                else StallWindow(mode[_WINDOW_T], mode[_WINDOW_V])
+                if np.isnan(mode[WINDOW_T])
+                else StallWindow(mode[WINDOW_T], mode[WINDOW_V])
             )
             window, stalled = stall_step(
                 window,
@@ -420,24 +424,19 @@ class ArmPusherAdapter(LeafSystem):
                 duration=self._stall_window,
                 min_decrease=self._stall_decrease,
             )
-            mode[_WINDOW_T], mode[_WINDOW_V] = window.start_time, window.start_value
+            mode[WINDOW_T], mode[WINDOW_V] = window.start_time, window.start_value
             if stalled:
                 reselections = status.count - 1
                 phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
                 if phase == Phase.STOPPED:
-                    mode[_REASON] = float(STOP_REASONS.index("stalled"))
-                mode[_WINDOW_T : _WINDOW_V + 1] = np.nan
+                    mode[REASON] = float(STOP_REASONS.index("stalled"))
+                mode[WINDOW_T : WINDOW_V + 1] = np.nan
         elif arrived:  # TRAVEL, ALIGN, CONTACT
             phase = Phase(int(phase) + 1)
         if role < 0 and phase != Phase.RETREAT and all(p.valid for p in features.pushers):
             role = self._assign(self._tools(features), selection)
-        mode[_PHASE], mode[_ROLE], mode[_COUNT] = float(phase), float(role), float(count)
+        mode[PHASE], mode[ROLE], mode[COUNT] = float(phase), float(role), float(count)
         discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-
-    def _calc_reselect(self, context, output):
-        mode = context.get_discrete_state(self._mode).get_value()
-        retreating = int(mode[_PHASE]) == Phase.RETREAT
-        output.SetAtIndex(0, mode[_COUNT] if retreating else -1.0)
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)
@@ -455,21 +454,12 @@ class ArmPusherAdapter(LeafSystem):
             [
                 float(phase),
                 float(role),
-                context.get_discrete_state(self._mode).GetAtIndex(_COUNT),
+                context.get_discrete_state(self._mode).GetAtIndex(COUNT),
                 *commands.velocity[0],
                 *commands.velocity[1],
                 self._status[0].Eval(context)[2],
                 self._status[1].Eval(context)[2],
-                float(_all_seen(self._features.Eval(context))),
-                context.get_discrete_state(self._mode).GetAtIndex(_REASON),
+                float(all_seen(self._features.Eval(context))),
+                context.get_discrete_state(self._mode).GetAtIndex(REASON),
             ]
         )
-
-    def stop_reason_index(self, context) -> int:
-        """Index into STOP_REASONS of why this adapter halted the arms (0: it did not)."""
-        return int(context.get_discrete_state(self._mode).GetAtIndex(_REASON))
-
-
-def _all_seen(features: ImageFeatures) -> bool:
-    """The object and both tools seen in this frame."""
-    return features.valid and all(p.valid for p in features.pushers)

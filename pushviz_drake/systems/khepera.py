@@ -23,6 +23,18 @@ from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_command
 from pushviz_drake.core.stall import StallWindow, stall_step
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+from pushviz_drake.systems.push_phases import (
+    COUNT,
+    PHASE,
+    REASON,
+    ROLE,
+    SEEN,
+    WINDOW_T,
+    WINDOW_V,
+    PushPhases,
+    all_seen,
+    initial_mode,
+)
 
 
 @dataclass(frozen=True)
@@ -51,11 +63,6 @@ SEARCH_TURN_RATE = 0.3
 #: Gap (m) between a pushing robot and its contact position below which the gap-closing term
 #: (``k_contact``) does nothing.
 CONTACT_DEADBAND = 0.005
-# Discrete state layout: phase, pusher index taking P_L (-1: not assigned), number of the
-# selection being executed (0: none yet), start time and Lyapunov value of the stall window
-# (nan: no window open), last time the object and both robots were seen (nan: never).
-# Then why STOPPED was entered (an index into STOP_REASONS).
-_PHASE, _ROLE, _COUNT, _WINDOW_T, _WINDOW_V, _SEEN, _REASON = range(7)
 
 
 def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
@@ -64,7 +71,7 @@ def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: fl
     return np.array([(v - half) / wheel_radius, (v + half) / wheel_radius])
 
 
-class KheperaPusherAdapter(LeafSystem):
+class KheperaPusherAdapter(PushPhases, LeafSystem):
     """Two differential-drive pushers: approach, then push with (62)-(64).
 
     .. pydrake_system::
@@ -165,7 +172,7 @@ class KheperaPusherAdapter(LeafSystem):
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
         self._mode = self.DeclareDiscreteState(
-            np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan, 0.0])
+            initial_mode()
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
@@ -328,26 +335,22 @@ class KheperaPusherAdapter(LeafSystem):
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     # -- events and outputs ------------------------------------------------------------------
-    def _mode_of(self, context) -> tuple[Phase, int]:
-        mode = context.get_discrete_state(self._mode).get_value()
-        return Phase(int(mode[_PHASE])), int(mode[_ROLE])
-
     def _update(self, context, discrete_state):
         mode = context.get_discrete_state(self._mode).get_value().copy()
-        phase, role, count = Phase(int(mode[_PHASE])), int(mode[_ROLE]), int(mode[_COUNT])
+        phase, role, count = Phase(int(mode[PHASE])), int(mode[ROLE]), int(mode[COUNT])
         status = self._selection.Eval(context)
         selection = status.selection
         features = self._features.Eval(context)
         if phase in (Phase.DONE, Phase.STOPPED):
             return
         now = context.get_time()
-        if self._all_seen(features):
-            mode[_SEEN] = now
-        elif now - (0.0 if np.isnan(mode[_SEEN]) else mode[_SEEN]) > self._lost_timeout:
+        if all_seen(features):
+            mode[SEEN] = now
+        elif now - (0.0 if np.isnan(mode[SEEN]) else mode[SEEN]) > self._lost_timeout:
             # Out of sight too long (the object or a robot left the image, or is hidden):
             # halt rather than act on stale or missing features.
-            mode[_PHASE] = float(Phase.STOPPED)
-            mode[_REASON] = float(STOP_REASONS.index("lost sight"))
+            mode[PHASE] = float(Phase.STOPPED)
+            mode[REASON] = float(STOP_REASONS.index("lost sight"))
             discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
             return
         if selection is None or not features.valid:
@@ -365,8 +368,8 @@ class KheperaPusherAdapter(LeafSystem):
         elif phase == Phase.PUSH:
             window = (
                 None
-                if np.isnan(mode[_WINDOW_T])
-                else StallWindow(mode[_WINDOW_T], mode[_WINDOW_V])
+                if np.isnan(mode[WINDOW_T])
+                else StallWindow(mode[WINDOW_T], mode[WINDOW_V])
             )
             window, stalled = stall_step(
                 window,
@@ -375,24 +378,19 @@ class KheperaPusherAdapter(LeafSystem):
                 duration=self._stall_window,
                 min_decrease=self._stall_decrease,
             )
-            mode[_WINDOW_T], mode[_WINDOW_V] = window.start_time, window.start_value
+            mode[WINDOW_T], mode[WINDOW_V] = window.start_time, window.start_value
             if stalled:
                 reselections = status.count - 1
                 phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
                 if phase == Phase.STOPPED:
-                    mode[_REASON] = float(STOP_REASONS.index("stalled"))
-                mode[_WINDOW_T : _WINDOW_V + 1] = np.nan
+                    mode[REASON] = float(STOP_REASONS.index("stalled"))
+                mode[WINDOW_T : WINDOW_V + 1] = np.nan
         elif arrived:  # TRAVEL, ALIGN, CONTACT
             phase = Phase(int(phase) + 1)
         if role < 0 and phase != Phase.RETREAT:
             role = self._assign(features, selection)
-        mode[_PHASE], mode[_ROLE], mode[_COUNT] = float(phase), float(role), float(count)
+        mode[PHASE], mode[ROLE], mode[COUNT] = float(phase), float(role), float(count)
         discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-
-    def _calc_reselect(self, context, output):
-        mode = context.get_discrete_state(self._mode).get_value()
-        retreating = int(mode[_PHASE]) == Phase.RETREAT
-        output.SetAtIndex(0, mode[_COUNT] if retreating else -1.0)
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)
@@ -416,20 +414,12 @@ class KheperaPusherAdapter(LeafSystem):
             [
                 float(phase),
                 float(role),
-                context.get_discrete_state(self._mode).GetAtIndex(_COUNT),
+                context.get_discrete_state(self._mode).GetAtIndex(COUNT),
                 commands.v[0],
                 commands.omega[0],
                 commands.v[1],
                 commands.omega[1],
-                float(self._all_seen(self._features.Eval(context))),
-                context.get_discrete_state(self._mode).GetAtIndex(_REASON),
+                float(all_seen(self._features.Eval(context))),
+                context.get_discrete_state(self._mode).GetAtIndex(REASON),
             ]
         )
-
-    def stop_reason_index(self, context) -> int:
-        """Index into STOP_REASONS of why this adapter halted the robots (0: it did not)."""
-        return int(context.get_discrete_state(self._mode).GetAtIndex(_REASON))
-
-    @staticmethod
-    def _all_seen(features: ImageFeatures) -> bool:
-        return features.valid and all(p.valid for p in features.pushers)
