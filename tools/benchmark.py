@@ -8,8 +8,9 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
   state, (24)-(25) with (43)-(44), (62)-(64) for both robots) at 640 x 480 and the paper's
   1024 x 768 and 1280 x 960, median and 95th percentile over ``--frames`` rendered frames of
   the Fig. 12 scene;
-- real-time factor (simulated / wall seconds) and peak resident memory of a full Fig. 12 run
-  in rendered, projected and kinematic mode, each in a fresh process;
+- real-time factor (simulated / wall seconds) and peak resident memory of full Fig. 12 runs
+  in rendered, projected and kinematic mode, each mode in a fresh process (kinematic: the
+  median of several runs, see ``RUN_REPEATS``);
 - batch throughput: scenarios per minute of ``pushviz bench`` in each mode with 1 and 2
   workers (the paper-like suite's first scenarios), and each worker's peak memory;
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
@@ -122,21 +123,29 @@ def frame_timings(width: int, height: int, count: int) -> dict:
 
 
 _RUN_CHILD = """
-import json, resource, sys
+import json, resource, statistics, sys
 from pushviz_drake.diagram import run_scenario
 from pushviz_drake.scenario import load_scenario
 s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]
-r = run_scenario(s)
+walls = []
+for _ in range(int(sys.argv[3])):
+    r = run_scenario(s)
+    walls.append(r.metrics["wall_time_s"])
 m = r.metrics
-print(json.dumps(dict(sim=m["sim_time_s"], wall=m["wall_time_s"], success=m["success"],
+print(json.dumps(dict(sim=m["sim_time_s"], wall=statistics.median(walls), first=walls[0],
+                      runs=len(walls), success=m["success"],
                       peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)))
 """
 
+#: Runs of the Fig. 12 scenario per mode, in one process: a kinematic run takes tens of
+#: milliseconds, so its factor is the median of several (the first is also reported).
+RUN_REPEATS = {"rendered": 1, "projected": 1, "kinematic": 7}
+
 
 def run_timing(mode: str) -> dict:
-    """A full Fig. 12 run in a fresh process: simulated and wall time, peak RSS."""
+    """Fig. 12 runs in a fresh process: simulated and (median) wall time, peak RSS."""
     out = subprocess.run(
-        [sys.executable, "-c", _RUN_CHILD, str(SCENARIO), mode],
+        [sys.executable, "-c", _RUN_CHILD, str(SCENARIO), mode, str(RUN_REPEATS[mode])],
         check=True,
         capture_output=True,
         text=True,
@@ -249,14 +258,20 @@ def main(argv=None) -> int:
         "",
         "Target: features + control under 10 ms per 1280 x 960 frame.",
         "",
-        "## Full runs (examples/khepera_fig12.yaml, each in a fresh process)",
+        "## Full runs (examples/khepera_fig12.yaml, each mode in a fresh process)",
         "",
-        "| mode | simulated (s) | wall (s) | real-time factor | peak memory (MB) | parked |",
-        "|---|---|---|---|---|---|",
+        "Wall time from the scenario to the result (diagram build and metrics included); with "
+        "several runs in one process, their median (the first run in brackets).",
+        "",
+        "| mode | runs | simulated (s) | wall (s) | real-time factor | peak memory (MB) "
+        "| parked |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in runs:
+        first = f" ({r['sim'] / r['first']:.0f} first)" if r["runs"] > 1 else ""
+        wall = f"{r['wall']:.3f}" if r["wall"] < 1 else f"{r['wall']:.1f}"
         lines.append(
-            f"| {r['mode']} | {r['sim']:.1f} | {r['wall']:.1f} | {r['rtf']:.2f} "
+            f"| {r['mode']} | {r['runs']} | {r['sim']:.1f} | {wall} | {r['rtf']:.2f}{first} "
             f"| {r['peak_mb']:.0f} | {'yes' if r['success'] else 'no'} |"
         )
     lines += [

@@ -28,6 +28,11 @@ def wrap_angle(a):
     Values already in (-pi, pi] are returned unchanged (bit for bit). Floats in, float out;
     arrays in, array out.
     """
+    if isinstance(a, float | int):  # the scalar path of the same arithmetic, without NumPy
+        if -_PI < a <= _PI:
+            return float(a)
+        r = float(_PI - (_PI - a) % _TWO_PI)
+        return r + _TWO_PI if r <= -_PI else r
     arr = np.asarray(a, dtype=float)
     inside = (arr > -_PI) & (arr <= _PI)
     wrapped = _fix_minus_pi(_PI - np.mod(_PI - arr, _TWO_PI))

@@ -125,12 +125,13 @@ def segment_hits_polygon(a: np.ndarray, b: np.ndarray, polygon: np.ndarray) -> b
 
 
 def edge_distances(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """(n,) distances from ``point`` to the polygon's edges (edge i: vertex i -> i+1)."""
+    """Distances from ``point`` (2,) or points (..., 2) to the polygon's n edges (edge i:
+    vertex i -> i+1): shape (n,) or (..., n)."""
     a = np.asarray(polygon, dtype=float)
-    point = np.asarray(point, dtype=float)
+    rel = np.asarray(point, dtype=float)[..., None, :] - a  # (..., n, 2)
     edges = np.roll(a, -1, axis=0) - a
-    t = np.einsum("ij,ij->i", point - a, edges) / np.einsum("ij,ij->i", edges, edges)
-    return np.linalg.norm(a + np.clip(t, 0.0, 1.0)[:, None] * edges - point, axis=1)
+    t = np.einsum("...ij,ij->...i", rel, edges) / np.einsum("ij,ij->i", edges, edges)
+    return np.linalg.norm(rel - np.clip(t, 0.0, 1.0)[..., None] * edges, axis=-1)
 
 
 def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:

@@ -43,17 +43,16 @@ def contact_loss_time(times, phases, object_poses, pusher_poses, footprint, radi
     if len(times) < 2:
         return 0.0
     period = float(np.median(np.diff(times)))
-    lost = 0
-    for k in np.flatnonzero(np.asarray(phases) == Phase.PUSH):
-        x, y, yaw = object_poses[k]
-        c, s = math.cos(yaw), math.sin(yaw)
-        for pusher in pusher_poses[k]:
-            d = pusher[:2] - (x, y)
-            local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-            if float(edge_distances(footprint, local).min()) - radius > CONTACT_GAP:
-                lost += 1
-                break
-    return lost * period
+    push = np.flatnonzero(np.asarray(phases) == Phase.PUSH)
+    if len(push) == 0:
+        return 0.0
+    poses = np.asarray(object_poses, dtype=float)[push]  # (K, 3)
+    pushers = np.asarray(pusher_poses, dtype=float)[push, :, :2]  # (K, P, 2)
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    d = pushers - poses[:, None, :2]
+    local = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+    gap = edge_distances(footprint, local).min(axis=-1) - radius  # (K, P)
+    return int(np.count_nonzero((gap > CONTACT_GAP).any(axis=1))) * period
 
 
 def body_point_path(object_poses, point) -> np.ndarray:

@@ -10,9 +10,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pushviz_drake.core.values import SharedValue
+
 
 @dataclass(frozen=True)
-class PusherFeatures:
+class PusherFeatures(SharedValue):
     """One pusher's marker as seen in the image."""
 
     valid: bool = False
@@ -23,7 +25,7 @@ class PusherFeatures:
 
 
 @dataclass(frozen=True)
-class ImageFeatures:
+class ImageFeatures(SharedValue):
     """Object and pusher features of one image."""
 
     #: True when the object's markers gave a well-conditioned homography.

@@ -2,24 +2,25 @@
 
 Contact model
 -------------
-Hydroelastic contact. The pushed object and the pushers are *compliant* hydroelastic bodies, the
-table is *rigid*: object-table contact is compliant-rigid, object-pusher (and pusher-pusher)
-contact compliant-compliant. The pushers float :data:`PUSHER_CLEARANCE` above the table, so they
-never touch it (their weight is carried by their planar joints); pusher-table collisions are
-filtered out altogether (:func:`exclude_collisions`).
+Hydroelastic contact. The pushed object is a *compliant* hydroelastic body; the table and the
+pushers (Khepera bodies, arm tool tips) are *rigid* hydroelastic bodies: object-table and
+object-pusher contact are both compliant-rigid, and pusher-pusher contact (rigid-rigid) falls
+back to point contact (:data:`CONTACT_MODEL`). The pushers float :data:`PUSHER_CLEARANCE` above
+the table, so they never touch it (their weight is carried by their planar joints);
+pusher-table collisions are filtered out altogether (:func:`exclude_collisions`).
 
 Parameters (see :data:`OBJECT_HYDROELASTIC_MODULUS` and friends):
 
-- Hydroelastic modulus 1e6 Pa for the object and the pushers: hard rubber, so a ~3 N push presses
-  a box face into a pusher by only ~0.4 mm, while the contact patch is still ~15 mm wide and
+- Hydroelastic modulus 1e6 Pa for the object: hard rubber, so a ~3 N push presses a pusher
+  below a millimetre into a box face, while the contact patch is still centimetres wide and
   resolved by several elements, which gives a smooth contact force and normal as the pusher
   rolls along a face. Resting on the table the box sinks ~2 um. Stiffer values change nothing
   visible at these forces but make the patch (and so the contact torque) noisier.
-- Resolution hint 8 mm for the pushers' cylinders. Measured (box face pressed 0.4 mm into a
-  pusher): the contact patch is 9.1 cm^2 with 8 mm against 9.7 cm^2 with 4 mm (converged to
-  within ~6 %), while the compliant-compliant patch computation costs half as much (the whole
-  pushing simulation runs ~1.75x real time instead of ~0.9x on a 2-core machine). Boxes and
-  convex prisms do not use a resolution hint (their compliant meshes are exact).
+- Rigid pushers, surface mesh resolution hint 8 mm. Compliant pushers (same modulus) were
+  tried first: compliant-compliant patches cost a tet-tet intersection per step, and on the
+  Fig. 12 closed loop (projected mode) the run took 6.7 s against 5.0 s with rigid pushers,
+  ending at the same pose (4.887 mm against 4.889 mm from the target). A Khepera's shell and
+  an arm's finger are hard plastic and metal, far stiffer than the box's contact layer.
 - Hunt-Crossley dissipation 5 s/m (used by the ``lagged`` approximation): impacts at the 0.1 m/s
   approach speed are damped within a few steps, so a pusher arriving at a face does not bounce
   off it; static resting forces are unaffected.
@@ -63,9 +64,7 @@ CONTACT_MODEL = "hydroelastic_with_fallback"
 
 #: Hydroelastic modulus (Pa) of the pushed object.
 OBJECT_HYDROELASTIC_MODULUS = 1.0e6
-#: Hydroelastic modulus (Pa) of each pusher's cylinder.
-PUSHER_HYDROELASTIC_MODULUS = 1.0e6
-#: Resolution hint (m) of the pushers' compliant cylinder meshes.
+#: Resolution hint (m) of the pushers' rigid cylinder surface meshes.
 PUSHER_RESOLUTION_HINT = 0.008
 #: Hunt-Crossley dissipation (s/m) of the compliant bodies.
 HUNT_CROSSLEY_DISSIPATION = 5.0
@@ -163,12 +162,21 @@ def object_proximity_properties(*, friction):
 
 
 def pusher_proximity_properties(*, friction):
-    """Compliant hydroelastic properties of a pusher's cylinder."""
-    return _compliant_properties(
-        modulus=PUSHER_HYDROELASTIC_MODULUS,
-        resolution_hint=PUSHER_RESOLUTION_HINT,
-        mu=float(friction),
+    """Rigid hydroelastic properties of a pusher's cylinder (``friction``: per-geometry mu)."""
+    from pydrake.geometry import (  # noqa: PLC0415
+        AddContactMaterial,
+        AddRigidHydroelasticProperties,
+        ProximityProperties,
     )
+
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(resolution_hint=PUSHER_RESOLUTION_HINT, properties=props)
+    AddContactMaterial(
+        properties=props,
+        dissipation=HUNT_CROSSLEY_DISSIPATION,
+        friction=coulomb_friction(float(friction)),
+    )
+    return props
 
 
 def table_proximity_properties(*, friction):

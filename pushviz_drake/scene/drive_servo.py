@@ -7,6 +7,8 @@ three PD-servoed planar joints (see :mod:`pushviz_drake.scene.pusher`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
@@ -20,10 +22,8 @@ def unicycle_velocity(
     per wheel, as real motors do). Then, with r the wheel radius and L the axle length:
     v = r (w_R + w_L) / 2 (m/s, along the robot's +x) and omega = r (w_R - w_L) / L (rad/s).
     """
-    w = np.clip(np.asarray(wheel_speeds, dtype=float), -max_wheel_speed, max_wheel_speed)
-    v = wheel_radius * 0.5 * (w[1] + w[0])
-    omega = wheel_radius * (w[1] - w[0]) / axle_length
-    return float(v), float(omega)
+    left, right = (min(max(float(w), -max_wheel_speed), max_wheel_speed) for w in wheel_speeds)
+    return wheel_radius * 0.5 * (right + left), wheel_radius * (right - left) / axle_length
 
 
 class DifferentialDriveServo(LeafSystem):
@@ -91,7 +91,7 @@ class DifferentialDriveServo(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._time_step, offset_sec=0.0, update=self._update
         )
-        self.DeclareVectorOutputPort(
+        self._desired_state = self.DeclareVectorOutputPort(
             name="desired_state",
             model_value=BasicVector(6),
             calc=self._calc_desired_state,
@@ -117,16 +117,16 @@ class DifferentialDriveServo(LeafSystem):
 
     def _q_dot(self, context, yaw: float) -> np.ndarray:
         v, omega = self._velocity(context)
-        return np.array([v * np.cos(yaw), v * np.sin(yaw), omega])
+        return np.array([v * math.cos(yaw), v * math.sin(yaw), omega])
 
     def _initialize(self, context, discrete_state):
         discrete_state.set_value(self._q_ref, self._robot_state.Eval(context)[:3])
         return EventStatus.Succeeded()
 
     def _update(self, context, discrete_state):
-        q_ref = context.get_discrete_state(self._q_ref).get_value()
         q = self._robot_state.Eval(context)[:3]
-        q_next = q_ref + self._time_step * self._q_dot(context, q_ref[2])
+        # q_ref + time_step * q_dot(q_ref), as the plant was just given it (cached).
+        q_next = self._desired_state.Eval(context)[:3]
         # Anti-windup ("slip"): the reference never leads the body by more than saturates it.
         q_next = q + np.clip(q_next - q, -self._error_limit, self._error_limit)
         discrete_state.set_value(self._q_ref, q_next)

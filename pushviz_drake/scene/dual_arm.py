@@ -12,7 +12,7 @@ solid cylinders.
 Each arm is its own model instance ``arm_left`` / ``arm_right``: a base welded to the world at
 the torso (:func:`arm_base_poses`), links ``<side>_link1`` ... ``<side>_link7`` and a tool body
 ``tool_<side>`` welded to the flange. The tool is a vertical finger (pointing down along the
-flange axis) ending in a contact cylinder with *compliant hydroelastic* properties (the part
+flange axis) ending in a contact cylinder with *rigid hydroelastic* properties (the part
 that touches the object), and it carries a thin horizontal plate with the arm's ArUco marker,
 held beside the finger on the side of the arm's own base (towards the head camera, so the
 finger and the arm above it do not hide it). The tool frame F has its origin on the finger

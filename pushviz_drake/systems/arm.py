@@ -20,6 +20,7 @@ from pushviz_drake.core.approach import (
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
 from pushviz_drake.core.pusher_kinematics import finger_tip_velocities
 from pushviz_drake.core.stall import StallWindow, stall_step
+from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 from pushviz_drake.systems.push_phases import (
@@ -37,7 +38,7 @@ from pushviz_drake.systems.push_phases import (
 
 
 @dataclass(frozen=True)
-class TipCommands:
+class TipCommands(SharedValue):
     """Per-arm tip commands, indexed like the scene's arms (0 left, 1 right)."""
 
     #: Horizontal tip velocities as tool-frame components [along x_F, along y_F] (m/s).

@@ -16,11 +16,12 @@ from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
 from pushviz_drake.core.image_state import lyapunov_value
 from pushviz_drake.core.push_points import ContourError
 from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
+from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
 
 
 @dataclass(frozen=True)
-class SelectionStatus:
+class SelectionStatus(SharedValue):
     """The selector's output: the selection, or why there is none yet."""
 
     selection: Selection | None = None
@@ -118,7 +119,7 @@ class DirectionAndPointSelector(LeafSystem):
 
 
 @dataclass(frozen=True)
-class ServoOutput:
+class ServoOutput(SharedValue):
     """One frame of the servo: what it measured and what it asks the object to do."""
 
     #: False while there is no selection or the features are invalid (command is zero).
