@@ -19,7 +19,9 @@ Generated scenarios are drawn in order from one ``numpy`` generator seeded with 
 same suite file always gives the same scenarios. A draw whose start layout the system cannot
 run (object or robots outside the image, a robot overlapping the object, the object off the
 table: :func:`~pushviz_drake.diagram.check_layout`) is drawn again, at most
-``max_attempts`` times per scenario.
+``max_attempts`` times per scenario. With a ``robots: dual_arm`` base the robots are not drawn
+(the arms start at their home pose); the object and target ranges must then stay within the
+arms' reach (``examples/suites/dual_arm_random_50.yaml``).
 """
 
 # No ``from __future__ import annotations``: yaml_load_typed reads the field types.
@@ -59,7 +61,8 @@ class GeneratorConfig:
     target_yaw_deg: list[float] = field(default_factory=lambda: [-180.0, 180.0])
     #: Initial yaw minus target yaw (the start's phi error); up to 180 deg either way.
     yaw_error_deg: list[float] = field(default_factory=lambda: [-180.0, 180.0])
-    #: Distance (m) of each robot's start from the object's centre, at a random bearing.
+    #: Distance (m) of each robot's start from the object's centre, at a random bearing
+    #: (Khepera robots; dual arms start at their home pose).
     robot_distance: list[float] = field(default_factory=lambda: [0.45, 0.65])
     #: Camera centre, and a jitter of the look-at point about the table centre (m).
     camera_x: list[float] = field(default_factory=lambda: [-0.4, 0.4])
@@ -128,7 +131,7 @@ def generate(config: GeneratorConfig, *, root: Path, suite_name: str) -> list[Sc
                 check_layout(s, footprint)
             except ScenarioError:
                 continue
-            if not _robots_on_table(s):
+            if s.robots != "dual_arm" and not _robots_on_table(s):
                 continue
             out.append(s)
             break
@@ -164,6 +167,8 @@ def _draw(rng: np.random.Generator, g: GeneratorConfig, base: Scenario) -> Scena
     x, y = _uniform(rng, g.object_x, "object_x"), _uniform(rng, g.object_y, "object_y")
     yaw = _wrap_deg(target_yaw + _uniform(rng, g.yaw_error_deg, "yaw_error_deg"))
     s.object.initial_pose = Pose2d(x, y, yaw)
+    if s.robots == "dual_arm":  # the arms start at their home pose: no robot draws
+        return _draw_camera(rng, g, s)
     starts = []
     for _ in range(2):
         r = _uniform(rng, g.robot_distance, "robot_distance")
@@ -171,6 +176,10 @@ def _draw(rng: np.random.Generator, g: GeneratorConfig, base: Scenario) -> Scena
         starts.append(Pose2d(x + r * math.cos(bearing), y + r * math.sin(bearing),
                              math.degrees(rng.uniform(-math.pi, math.pi))))
     s.pushers.left_start, s.pushers.right_start = starts
+    return _draw_camera(rng, g, s)
+
+
+def _draw_camera(rng: np.random.Generator, g: GeneratorConfig, s: Scenario) -> Scenario:
     j = g.look_at_jitter
     width, height = s.camera.width, s.camera.height
     fov = _uniform(rng, g.fov_y_deg, "fov_y_deg")

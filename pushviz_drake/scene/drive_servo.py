@@ -7,10 +7,12 @@ three PD-servoed planar joints (see :mod:`pushviz_drake.scene.pusher`).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.symbolic import Expression, MakeVectorVariable, cos, if_then_else, sin
+from pydrake.symbolic import max as sym_max
+from pydrake.symbolic import min as sym_min
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
 
 
 def unicycle_velocity(
@@ -26,7 +28,7 @@ def unicycle_velocity(
     return wheel_radius * 0.5 * (right + left), wheel_radius * (right - left) / axle_length
 
 
-class DifferentialDriveServo(LeafSystem):
+class DifferentialDriveServo(Diagram):
     """Wheel speeds -> desired planar-joint state of one pusher (no-slip wheel emulation).
 
     .. pydrake_system::
@@ -59,12 +61,18 @@ class DifferentialDriveServo(LeafSystem):
     the proportional term removes both, as non-slipping wheels would. When the load exceeds
     the actuators' effort limits (the wheels "slip"), q_ref is kept within
     ``saturation_error`` of the measured pose (anti-windup), so a blocked robot does not
-    lunge forward when released. q_ref is set to the measured pose at initialization (an
-    initialization event), so ``set_initial_state`` on the plant is all a user needs.
+    lunge forward when released. The discrete state is [q_ref, started]: until the first
+    update ``started`` is 0 and the measured pose stands for q_ref, so ``set_initial_state``
+    on the plant is all a user needs.
 
     Modelling choice: lateral no-slip of the wheels is enforced by this servo (the desired
     lateral velocity is zero and the PD holds it, up to the effort limit), not by contact with
     the table; the pushers float above the table and have no wheels.
+
+    Implementation: the update and outputs are one ``SymbolicVectorSystem`` (evaluated in C++,
+    two orders of magnitude cheaper per plant step than a Python ``LeafSystem``; the servos
+    were the largest cost of a projected-mode run) between a ``Multiplexer`` of the two inputs
+    and a ``Demultiplexer`` of the two outputs.
     """
 
     def __init__(
@@ -79,63 +87,37 @@ class DifferentialDriveServo(LeafSystem):
         super().__init__()
         if min(wheel_radius, axle_length, max_wheel_speed, time_step) <= 0:
             raise ValueError("DifferentialDriveServo: all parameters must be positive")
-        self._wheel_radius = float(wheel_radius)
-        self._axle_length = float(axle_length)
-        self._max_wheel_speed = float(max_wheel_speed)
-        self._time_step = float(time_step)
-        self._error_limit = np.asarray(saturation_error, dtype=float).reshape(3)
-        self._wheel_speeds = self.DeclareVectorInputPort(name="wheel_speeds", size=2)
-        self._robot_state = self.DeclareVectorInputPort(name="robot_state", size=6)
-        self._q_ref = self.DeclareDiscreteState(3)
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._time_step, offset_sec=0.0, update=self._update
-        )
-        self._desired_state = self.DeclareVectorOutputPort(
-            name="desired_state",
-            model_value=BasicVector(6),
-            calc=self._calc_desired_state,
-            prerequisites_of_calc={
-                self.xd_ticket(),
-                self._wheel_speeds.ticket(),
-            },
-        )
-        self.DeclareVectorOutputPort(
-            name="body_velocity",
-            model_value=BasicVector(2),
-            calc=self._calc_body_velocity,
-            prerequisites_of_calc={self._wheel_speeds.ticket()},
-        )
+        r, length, w_max, dt = map(float, (wheel_radius, axle_length, max_wheel_speed, time_step))
+        limit = [float(e) for e in np.asarray(saturation_error, dtype=float).reshape(3)]
+        x = MakeVectorVariable(4, "servo_state")  # [q_ref (3), started]
+        u = MakeVectorVariable(8, "servo_input")  # [wheel speeds (2), robot state (6)]
 
-    def _velocity(self, context) -> tuple[float, float]:
-        return unicycle_velocity(
-            self._wheel_speeds.Eval(context),
-            wheel_radius=self._wheel_radius,
-            axle_length=self._axle_length,
-            max_wheel_speed=self._max_wheel_speed,
-        )
+        def clip(value, low, high):
+            return sym_min(sym_max(value, low), high)
 
-    def _q_dot(self, context, yaw: float) -> np.ndarray:
-        v, omega = self._velocity(context)
-        return np.array([v * math.cos(yaw), v * math.sin(yaw), omega])
-
-    def _initialize(self, context, discrete_state):
-        discrete_state.set_value(self._q_ref, self._robot_state.Eval(context)[:3])
-        return EventStatus.Succeeded()
-
-    def _update(self, context, discrete_state):
-        q = self._robot_state.Eval(context)[:3]
-        # q_ref + time_step * q_dot(q_ref), as the plant was just given it (cached).
-        q_next = self._desired_state.Eval(context)[:3]
+        left, right = (clip(u[i], -w_max, w_max) for i in (0, 1))
+        v, omega = r * 0.5 * (right + left), r * (right - left) / length
+        started = x[3] > 0.5
+        q_ref = [if_then_else(started, x[i], u[2 + i]) for i in range(3)]
+        q_dot = [v * cos(q_ref[2]), v * sin(q_ref[2]), omega]
+        ahead = [q_ref[i] + dt * q_dot[i] for i in range(3)]
         # Anti-windup ("slip"): the reference never leads the body by more than saturates it.
-        q_next = q + np.clip(q_next - q, -self._error_limit, self._error_limit)
-        discrete_state.set_value(self._q_ref, q_next)
-        return EventStatus.Succeeded()
-
-    def _calc_desired_state(self, context, output):
-        q_ref = context.get_discrete_state(self._q_ref).get_value()
-        q_dot = self._q_dot(context, q_ref[2])
-        output.SetFromVector(np.concatenate([q_ref + self._time_step * q_dot, q_dot]))
-
-    def _calc_body_velocity(self, context, output):
-        output.SetFromVector(np.array(self._velocity(context)))
+        q_next = [u[2 + i] + clip(ahead[i] - u[2 + i], -limit[i], limit[i]) for i in range(3)]
+        servo = SymbolicVectorSystem(
+            state=x,
+            input=u,
+            dynamics=[*q_next, Expression(1.0)],
+            output=[*ahead, *q_dot, v, omega],
+            time_period=dt,
+        )
+        builder = DiagramBuilder()
+        servo = builder.AddNamedSystem("unicycle_reference", servo)
+        inputs = builder.AddNamedSystem("inputs", Multiplexer([2, 6]))
+        outputs = builder.AddNamedSystem("outputs", Demultiplexer([6, 2]))
+        builder.Connect(inputs.get_output_port(0), servo.get_input_port(0))
+        builder.Connect(servo.get_output_port(0), outputs.get_input_port(0))
+        builder.ExportInput(inputs.get_input_port(0), "wheel_speeds")
+        builder.ExportInput(inputs.get_input_port(1), "robot_state")
+        builder.ExportOutput(outputs.get_output_port(0), "desired_state")
+        builder.ExportOutput(outputs.get_output_port(1), "body_velocity")
+        builder.BuildInto(self)

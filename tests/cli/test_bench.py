@@ -123,6 +123,22 @@ def test_generated_suites_are_reproducible_and_runnable(tmp_path):
     assert max(errors) > 90.0
 
 
+def test_the_shipped_suites_load_with_their_sizes():
+    """The suites of examples/suites: the paper's, 200 random Khepera, 20 paper-like Khepera
+    and 50 random dual-arm scenarios, every one runnable (check_layout passed)."""
+    sizes = {"paper": 4, "khepera_random_200": 200, "khepera_paper_like_20": 20,
+             "dual_arm_random_50": 50}
+    for name, size in sizes.items():
+        suite_name, scenarios = load_suite(EXAMPLES / "suites" / f"{name}.yaml")
+        assert suite_name == name and len(scenarios) == size
+    _, arms = load_suite(EXAMPLES / "suites" / "dual_arm_random_50.yaml")
+    assert {s.robots for s in arms} == {"dual_arm"}
+    assert len({tuple(s.camera.position) for s in arms}) == 50
+    assert len({(s.object.initial_pose.x, s.object.target_pose.y) for s in arms}) == 50
+    # The arms start at their home pose: the base's robot starts are left as they were.
+    assert len({(s.pushers.left_start.x, s.pushers.right_start.x) for s in arms}) == 1
+
+
 @pytest.mark.parametrize(
     "text, problem",
     [

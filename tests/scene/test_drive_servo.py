@@ -32,7 +32,7 @@ def test_desired_state_from_reference():
     yaw = 0.7
     state = [0.1, -0.2, yaw, 0, 0, 0]
     servo, context = _servo_context([3.0, 3.0], state)
-    context.SetDiscreteState(np.array(state[:3]))
+    context.SetDiscreteState(np.array([*state[:3], 1.0]))  # q_ref = the pose, started
     desired = servo.GetOutputPort("desired_state").Eval(context)
     v = 3.0 * R
     q_dot = [v * np.cos(yaw), v * np.sin(yaw), 0.0]
@@ -41,17 +41,33 @@ def test_desired_state_from_reference():
     np.testing.assert_allclose(servo.GetOutputPort("body_velocity").Eval(context), [v, 0.0])
 
 
-def test_initialization_copies_the_measured_pose():
+def test_before_the_first_update_the_measured_pose_is_the_reference():
     from pydrake.systems.analysis import Simulator
 
     state = [0.3, 0.4, -1.0, 0, 0, 0]
-    servo, _ = _servo_context([0.0, 0.0], state)
+    servo, _ = _servo_context([2.0, 2.0], state)
     simulator = Simulator(servo)
     context = simulator.get_mutable_context()
-    servo.GetInputPort("wheel_speeds").FixValue(context, np.zeros(2))
+    servo.GetInputPort("wheel_speeds").FixValue(context, np.array([2.0, 2.0]))
     servo.GetInputPort("robot_state").FixValue(context, np.asarray(state, float))
     simulator.Initialize()
-    np.testing.assert_allclose(context.get_discrete_state_vector().value(), state[:3])
+    v = 2.0 * R
+    step = DT * v * np.array([np.cos(-1.0), np.sin(-1.0), 0.0])
+    desired = servo.GetOutputPort("desired_state").Eval(context)
+    np.testing.assert_allclose(desired[:3], np.array(state[:3]) + step, atol=1e-15)
+    simulator.AdvanceTo(DT)  # one update: q_ref = pose + one step, marked started
+    np.testing.assert_allclose(
+        context.get_discrete_state_vector().value(), [*(np.array(state[:3]) + step), 1.0],
+        atol=1e-15,
+    )
+
+
+def test_saturated_wheels_give_the_unicycle_formula():
+    wheels = [100.0, -30.0]
+    servo, context = _servo_context(wheels, [0.0] * 6)
+    expected = unicycle_velocity(wheels, wheel_radius=R, axle_length=L, max_wheel_speed=W_MAX)
+    np.testing.assert_allclose(servo.GetOutputPort("body_velocity").Eval(context), expected,
+                               atol=1e-15)
 
 
 def test_reference_is_clamped_near_the_body():
@@ -64,4 +80,4 @@ def test_reference_is_clamped_near_the_body():
     servo.GetInputPort("wheel_speeds").FixValue(context, np.array([20.0, 20.0]))
     servo.GetInputPort("robot_state").FixValue(context, np.zeros(6))
     simulator.AdvanceTo(0.2)  # free integration would lead by 20 R 0.2 = 84 mm
-    np.testing.assert_allclose(context.get_discrete_state_vector().value(), [LIMIT[0], 0, 0])
+    np.testing.assert_allclose(context.get_discrete_state_vector().value(), [LIMIT[0], 0, 0, 1])
