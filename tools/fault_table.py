@@ -6,7 +6,8 @@
 Every scenario of the suite (default: examples/suites/khepera_paper_like_20.yaml) is run once
 per fault setting below, with the scenario's stall recovery (``max_reselections`` as given)
 and without it (``max_reselections: 0``), in projected mode; ``--rendered`` adds the image
-faults, which only exist in rendered images, in rendered mode. Results go to
+faults, which only exist in rendered images, in rendered mode, and a rendered baseline (with
+recovery only). Results go to
 ``DIR/<setting>_<recovery>/`` through the batch runner (so an interrupted table resumes), and
 the table is printed as Markdown and written to ``DIR/fault_table.md``.
 """
@@ -33,6 +34,9 @@ class FaultSetting:
     faults: dict = field(default_factory=dict)
     #: Object fields changed (the heavier box).
     object: dict = field(default_factory=dict)
+    #: Also run without recovery (the rendered baseline runs with it only: it is the
+    #: evaluation's rendered subset, and the projected row gives the plain law's rate).
+    plain: bool = True
 
 
 SETTINGS = (
@@ -52,7 +56,7 @@ SETTINGS = (
                   "contact_loss_duration": 2.0}),
 )
 RENDERED_SETTINGS = (
-    FaultSetting("none", "-", "rendered"),
+    FaultSetting("none", "-", "rendered", plain=False),
     FaultSetting("image faults", "brightness 0.6, blur 1 px, noise 6 levels", "rendered",
                  {"brightness": 0.6, "blur_px": 1.0, "image_noise": 6.0}),
 )
@@ -90,14 +94,14 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for setting in settings:
         rates = {}
-        for recovery in (True, False):
+        for recovery in (True, False) if setting.plain else (True,):
             label = f"{_slug(setting)}_{'recovery' if recovery else 'plain'}"
             print(f"{setting.name} ({setting.level}, {setting.mode}), "
                   f"{'with' if recovery else 'without'} recovery", file=sys.stderr, flush=True)
             runs = [_apply(s, setting, recovery) for s in scenarios]
             report = run_batch(runs, out / label, jobs=args.jobs, progress=True, summary=False)
             rates[recovery] = summarize(report.records)
-        rows.append((setting, rates[True], rates[False]))
+        rows.append((setting, rates[True], rates.get(False)))
     lines = [
         f"Suite `{suite_name}` ({len(scenarios)} scenarios); success = final error within the "
         "scenario's tolerances (2 cm, 2 deg).",
@@ -107,13 +111,17 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|---|---|---|---|---|",
     ]
     for setting, with_recovery, plain in rows:
+        without = (
+            f"{plain['successes']}/{plain['scenarios']} ({100 * plain['success_rate']:.0f} %) | "
+            f"{plain['stalled_or_stopped']}"
+            if plain
+            else "not run | -"
+        )
         lines.append(
             f"| {setting.name} | {setting.level} | {setting.mode} | "
             f"{with_recovery['successes']}/{with_recovery['scenarios']} "
             f"({100 * with_recovery['success_rate']:.0f} %) | "
-            f"{with_recovery['median_reselections']:.0f} | "
-            f"{plain['successes']}/{plain['scenarios']} ({100 * plain['success_rate']:.0f} %) | "
-            f"{plain['stalled_or_stopped']} |"
+            f"{with_recovery['median_reselections']:.0f} | {without} |"
         )
     text = "\n".join(lines) + "\n"
     out.mkdir(parents=True, exist_ok=True)

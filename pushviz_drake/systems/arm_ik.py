@@ -11,6 +11,7 @@ import math
 import sys
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsParameters,
@@ -18,7 +19,7 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 #: Status vector layout of :class:`ArmDifferentialIK` (output ``status``).
 ARM_STATUS = ("tip_height", "speed_ratio", "out_of_reach", "sigma_min")
@@ -104,7 +105,6 @@ class ArmDifferentialIK(LeafSystem):
     ):
         super().__init__()
         self._plant = plant
-        self._plant_context = plant.CreateDefaultContext()
         self._frame = tool_frame
         self._world = plant.world_frame()
         self._home = np.asarray(home, dtype=float)
@@ -132,16 +132,29 @@ class ArmDifferentialIK(LeafSystem):
         params.set_nominal_joint_position(self._home)
         params.set_joint_centering_gain(CENTERING_GAIN * np.eye(n))
         self._params = params
-        self._plant.SetPositions(self._plant_context, self._home)
-        self._R_home = self._plant.CalcRelativeTransform(
-            self._plant_context, self._world, self._frame
-        ).rotation().matrix()
+        home_context = plant.CreateDefaultContext()
+        plant.SetPositions(home_context, self._home)
+        self._R_home = (
+            plant.CalcRelativeTransform(home_context, self._world, self._frame)
+            .rotation()
+            .matrix()
+        )
 
         self._command = self.DeclareVectorInputPort(name="tip_command", size=3)
         self._state = self.DeclareVectorInputPort(name="arm_state", size=2 * n)
         # Discrete state: q_k (n), v_k (n), t_k, speed ratio, time the shortfall began (nan:
         # none), reported flag, sigma_min.
         self._xd = self.DeclareDiscreteState(2 * n + 5)
+        # The arm model's kinematics at the measured and at the commanded joint positions:
+        # plant Contexts held in this system's cache (per Context, never in self).
+        self._measured = self._kinematics_entry(
+            "measured kinematics", lambda c: self._state.Eval(c)[:n], {self._state.ticket()}
+        )
+        self._commanded = self._kinematics_entry(
+            "commanded kinematics",
+            self._commanded_positions,
+            {self.xd_ticket(), self.time_ticket(), self._state.ticket()},
+        )
         self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._update
@@ -160,19 +173,38 @@ class ArmDifferentialIK(LeafSystem):
         )
 
     # -- kinematics of the robot's own model ---------------------------------------------
-    def tool_pose(self, q):
-        """(R_BF 3 x 3, p_BF (3,)) of the tool frame in the base frame at joint positions q."""
-        self._plant.SetPositions(self._plant_context, np.asarray(q, float))
-        X = self._plant.CalcRelativeTransform(self._plant_context, self._world, self._frame)
+    def _kinematics_entry(self, description: str, positions, prerequisites):
+        def calc(context, value):
+            self._plant.SetPositions(value.get_mutable_value(), positions(context))
+
+        return self.DeclareCacheEntry(
+            description,
+            ValueProducer(
+                allocate=lambda: AbstractValue.Make(self._plant.CreateDefaultContext()),
+                calc=calc,
+            ),
+            prerequisites,
+        )
+
+    def _tool_pose(self, plant_context):
+        """(R_BF 3 x 3, p_BF (3,)) of the tool frame in the base frame."""
+        X = self._plant.CalcRelativeTransform(plant_context, self._world, self._frame)
         return X.rotation().matrix(), X.translation()
 
-    def tip_height(self, q) -> float:
-        """Tip height above the table (m) at joint positions q."""
-        return float(self.tool_pose(q)[1][2] + self._base_height)
+    def _commanded_positions(self, context) -> np.ndarray:
+        """q_k + v_k (t - t_k), within MAX_LEAD of the measured positions and the limits."""
+        n = self._n
+        x = context.get_discrete_state(self._xd).get_value()
+        q_cmd = x[:n] + x[n : 2 * n] * (context.get_time() - x[2 * n])
+        q_meas = self._state.Eval(context)[:n]
+        q_cmd = q_meas + np.clip(q_cmd - q_meas, -MAX_LEAD, MAX_LEAD)
+        return np.clip(q_cmd, self._lower, self._upper)
 
-    def solve(self, q, v, command):
-        """One differential IK step from (q, v): (v_next, speed ratio, sigma_min)."""
-        R, p = self.tool_pose(q)
+    def solve(self, plant_context, v, command):
+        """One differential IK step from the arm model's ``plant_context`` (at positions q) and
+        velocities v: (v_next, speed ratio, sigma_min)."""
+        q = self._plant.GetPositions(plant_context)
+        R, p = self._tool_pose(plant_context)
         x_F = R[:, 0].copy()
         y_F = R[:, 1].copy()
         x_F[2] = y_F[2] = 0.0
@@ -185,7 +217,7 @@ class ArmDifferentialIK(LeafSystem):
         w = ORIENTATION_GAIN * orientation_error(R, self._R_home)
         V = np.concatenate([w, v_tip])
         J = self._plant.CalcJacobianSpatialVelocity(
-            self._plant_context,
+            plant_context,
             JacobianWrtVariable.kV,
             self._frame,
             np.zeros(3),
@@ -225,13 +257,10 @@ class ArmDifferentialIK(LeafSystem):
         n = self._n
         x = context.get_discrete_state(self._xd).get_value().copy()
         t = context.get_time()
-        q_cmd = x[:n] + x[n : 2 * n] * (t - x[2 * n])
-        measured = self._state.Eval(context)
-        q_meas = measured[:n]
-        q_cmd = q_meas + np.clip(q_cmd - q_meas, -MAX_LEAD, MAX_LEAD)
-        q_cmd = np.clip(q_cmd, self._lower, self._upper)
+        commanded = self._commanded.Eval(context)
+        q_cmd = self._plant.GetPositions(commanded)
         command = self._command.Eval(context)
-        v_next, ratio, sigma_min = self.solve(q_cmd, x[n : 2 * n], command)
+        v_next, ratio, sigma_min = self.solve(commanded, x[n : 2 * n], command)
         short = ratio < REACH_RATIO
         since, reported = x[2 * n + 2], x[2 * n + 3]
         if short:
@@ -261,5 +290,5 @@ class ArmDifferentialIK(LeafSystem):
     def _calc_status(self, context, output):
         n = self._n
         x = context.get_discrete_state(self._xd).get_value()
-        q = self._state.Eval(context)[:n]
-        output.SetFromVector([self.tip_height(q), x[2 * n + 1], x[2 * n + 3], x[2 * n + 4]])
+        tip_height = self._tool_pose(self._measured.Eval(context))[1][2] + self._base_height
+        output.SetFromVector([tip_height, x[2 * n + 1], x[2 * n + 3], x[2 * n + 4]])

@@ -9,7 +9,6 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pushviz_drake.core.approach import (
-    STOP_REASONS,
     Phase,
     approach_command,
     approach_targets,
@@ -20,17 +19,11 @@ from pushviz_drake.core.approach import (
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
-from pushviz_drake.core.stall import StallWindow, stall_step
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 from pushviz_drake.systems.push_phases import (
     COUNT,
-    PHASE,
     REASON,
-    ROLE,
-    SEEN,
-    WINDOW_T,
-    WINDOW_V,
     PushPhases,
     all_seen,
     initial_mode,
@@ -335,62 +328,8 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     # -- events and outputs ------------------------------------------------------------------
-    def _update(self, context, discrete_state):
-        mode = context.get_discrete_state(self._mode).get_value().copy()
-        phase, role, count = Phase(int(mode[PHASE])), int(mode[ROLE]), int(mode[COUNT])
-        status = self._selection.Eval(context)
-        selection = status.selection
-        features = self._features.Eval(context)
-        if phase in (Phase.DONE, Phase.STOPPED):
-            return
-        now = context.get_time()
-        if all_seen(features):
-            mode[SEEN] = now
-        elif now - (0.0 if np.isnan(mode[SEEN]) else mode[SEEN]) > self._lost_timeout:
-            # Out of sight too long (the object or a robot left the image, or is hidden):
-            # halt rather than act on stale or missing features.
-            mode[PHASE] = float(Phase.STOPPED)
-            mode[REASON] = float(STOP_REASONS.index("lost sight"))
-            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-            return
-        if selection is None or not features.valid:
-            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-            return
-        arrived = all(self._commands.Eval(context).arrived)  # this frame's commands
-        if count == 0:
-            count = status.count
-        servo = self._servo.Eval(context)
-        if servo.converged:
-            phase = Phase.DONE
-        elif phase == Phase.RETREAT:
-            if arrived and status.count > count:
-                phase, role, count = Phase.TRAVEL, -1, status.count
-        elif phase == Phase.PUSH:
-            window = (
-                None
-                if np.isnan(mode[WINDOW_T])
-                else StallWindow(mode[WINDOW_T], mode[WINDOW_V])
-            )
-            window, stalled = stall_step(
-                window,
-                context.get_time(),
-                servo.lyapunov,
-                duration=self._stall_window,
-                min_decrease=self._stall_decrease,
-            )
-            mode[WINDOW_T], mode[WINDOW_V] = window.start_time, window.start_value
-            if stalled:
-                reselections = status.count - 1
-                phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
-                if phase == Phase.STOPPED:
-                    mode[REASON] = float(STOP_REASONS.index("stalled"))
-                mode[WINDOW_T : WINDOW_V + 1] = np.nan
-        elif arrived:  # TRAVEL, ALIGN, CONTACT
-            phase = Phase(int(phase) + 1)
-        if role < 0 and phase != Phase.RETREAT:
-            role = self._assign(features, selection)
-        mode[PHASE], mode[ROLE], mode[COUNT] = float(phase), float(role), float(count)
-        discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
+    def _assign_role(self, features, selection) -> int | None:
+        return self._assign(features, selection)
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)

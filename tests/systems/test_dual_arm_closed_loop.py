@@ -13,7 +13,7 @@ import pytest
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.diagram import run_scenario
 from pushviz_drake.scenario import Pose2d, load_scenario
-from pushviz_drake.scene.dual_arm import joint_limits
+from pushviz_drake.scene.dual_arm import joint_limits, velocity_limits
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: The approach (home -> standoff -> contact height -> contact) is over within this time (s).
@@ -42,12 +42,14 @@ def _assert_parks(result):
 
 def _assert_arms_clean(result):
     """No arm touched itself, the other arm, the torso, the table, or the object other than
-    with a finger tip, and no joint left its limits, at any plant step."""
+    with a finger tip, and no joint left its position or velocity limits, at any plant step."""
     assert result.arm_contacts is not None and len(result.arm_contacts) > 100
     assert result.arm_contacts.max() == 0, result.arm_contacts.max(axis=0)
     lower, upper = joint_limits()
     q = result.arm_states[:, :, :7]
     assert np.all(q >= lower) and np.all(q <= upper)
+    speeds = np.abs(result.arm_states[:, :, 7:])
+    assert np.all(speeds <= velocity_limits()), np.degrees(speeds.max(axis=(0, 1)))
     pushing = np.flatnonzero(result.column("phase") >= Phase.PUSH)
     assert len(pushing) > 0 and result.times[pushing[0]] < APPROACH_TIME_LIMIT
 
