@@ -100,7 +100,7 @@ def run_metrics(result) -> dict:
     )
     path = path_length(result.object_poses[:, :2])
     dubins = reference_path = None
-    if result.selection is not None:
+    if result.selection is not None and result.selections <= 1:
         dubins = dubins_bound(result.object_poses[0], final, result.selection)
         reference_path = path_length(
             body_point_path(result.object_poses, result.selection.reference)
@@ -127,8 +127,9 @@ def run_metrics(result) -> dict:
         # The path of the servo's reference point M, the shortest forward-only path of M
         # from the start to where the object ended with the selection's turning radius
         # (dubins_bound), and their ratio (>= 1 for a forward-only path that respects the
-        # radius; None without a selection). Direction and M: the last selection's. To the
-        # end pose, not the target: near the goal the bound to the exact target is a loop.
+        # radius). None without a selection, and after a re-selection: that path mixes pushes
+        # in several directions about different points, which no one Dubins bound covers. To
+        # the end pose, not the target: near the goal the bound to the exact target is a loop.
         "reference_path_length_m": reference_path,
         "dubins_length_m": dubins,
         "path_ratio": reference_path / dubins if dubins else None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +106,11 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
         ax.legend()
     ax.set_xlabel("path / Dubins bound (successful runs)")
 
+    # Label each path by its name without the suite's common prefix ("0019" for
+    # "khepera_random_200_0019").
+    names = [r["name"] for r in grid]
+    prefix = os.path.commonprefix(names) if len(names) > 1 else ""
+    prefix = prefix[: prefix.rfind("_") + 1]
     cells = outer[1].subgridspec(grid_rows, GRID_COLUMNS, wspace=0.05, hspace=0.3)
     for i, r in enumerate(grid):
         ax = fig.add_subplot(cells[i // GRID_COLUMNS, i % GRID_COLUMNS])
@@ -123,7 +129,7 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
             ax.plot(tx, ty, "x", color="k", ms=5)
             ax.arrow(tx, ty, 0.2 * math.cos(math.radians(tyaw)), 0.2 * math.sin(math.radians(tyaw)),
                      width=0.01, color="k", length_includes_head=True)
-        ax.set_title(f"{r['name'][-12:]}", fontsize=6, color=colour)
+        ax.set_title(r["name"][len(prefix) :] or r["name"], fontsize=6, color=colour)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

@@ -76,3 +76,24 @@ def test_dubins_bound_of_a_quarter_turn():
                                 sliding_radius=R)
     start, goal = (0.0, 0.0, -math.pi / 2), (R, R, 0.0)
     assert dubins_bound(start, goal, selection) == pytest.approx(math.pi * R / 2)
+
+
+def test_the_dubins_ratio_is_left_out_after_a_reselection():
+    """A run that re-selected pushed in several directions: no one Dubins bound applies."""
+    import dataclasses
+    from pathlib import Path
+
+    from pushviz_drake.diagram import run_scenario
+    from pushviz_drake.evaluation.metrics import run_metrics
+    from pushviz_drake.scenario import load_scenario
+
+    scenario = load_scenario(Path(__file__).resolve().parents[2] / "examples/khepera_fig12.yaml")
+    scenario.mode = "kinematic"
+    result = run_scenario(scenario)
+    assert result.selections == 1
+    m = result.metrics
+    assert m["path_ratio"] == pytest.approx(m["reference_path_length_m"] / m["dubins_length_m"])
+    assert 1.0 <= m["path_ratio"] < 1.05
+    again = run_metrics(dataclasses.replace(result, selections=2))
+    assert again["reselections"] == 1
+    assert again["path_ratio"] is None and again["dubins_length_m"] is None
