@@ -450,7 +450,7 @@ def _check_footprint_on_table(s: Scenario) -> None:
     """The object's footprint (a simple convex polygon) lies on the table top at its initial
     and target pose."""
     from pushviz_drake.scene.object_model import footprint_vertices  # noqa: PLC0415
-    from pushviz_drake.scene.table import TABLE_SIZE  # noqa: PLC0415
+    from pushviz_drake.scene.table import DUAL_ARM_TABLE_SIZE, TABLE_SIZE  # noqa: PLC0415
 
     o = s.object
     try:
@@ -461,7 +461,8 @@ def _check_footprint_on_table(s: Scenario) -> None:
             message if message.startswith("object.") else
             f"object.vertices: {message}: the footprint must be a simple convex polygon"
         ) from None
-    half_x, half_y = 0.5 * TABLE_SIZE[0], 0.5 * TABLE_SIZE[1]
+    table = DUAL_ARM_TABLE_SIZE if s.robots == "dual_arm" else TABLE_SIZE
+    half_x, half_y = 0.5 * table[0], 0.5 * table[1]
     for name in ("initial_pose", "target_pose"):
         if name == "target_pose" and o.target_image:
             continue  # the target image defines the task; target_pose only scores the run
@@ -472,7 +473,7 @@ def _check_footprint_on_table(s: Scenario) -> None:
         _require(
             bool((abs(x) <= half_x).all() and (abs(y) <= half_y).all()),
             f"object.{name}",
-            f"the object's footprint does not fit on the {TABLE_SIZE[0]:g} x {TABLE_SIZE[1]:g} m "
+            f"the object's footprint does not fit on the {table[0]:g} x {table[1]:g} m "
             f"table (it spans x [{x.min():.3g}, {x.max():.3g}] m, y [{y.min():.3g}, "
             f"{y.max():.3g}] m; the table top is |x| <= {half_x:g}, |y| <= {half_y:g})",
         )

@@ -79,15 +79,20 @@ def test_paper_experiment_parks_the_box_rendered():
 
 
 #: More starts (initial pose, target pose) with their first image state for this camera
-#: (rho_bar px, alpha_bar deg, phi_bar deg). Starts with |phi_bar| near 50 deg, e.g.
-#: ((0.02, -0.06, 25), (-0.02, 0.10, -20)) (96.7 px, 11.4, 48.9 deg), do not park yet: the
-#: arms reach about 0.3 m of the table's depth, and turning the box by 45 deg with forward
-#: pushes takes more travel than that leaves (measured: 7.5 deg of yaw left).
+#: (rho_bar px, alpha_bar deg, phi_bar deg). ``turn_left_45`` needs the box turned by 45 deg:
+#: the limit (43) lets it turn no tighter than the lever arm |r_L| = 0.29 m, so the start
+#: sits on a 0.30 m arc through the target, tangent to the target's motion direction, 45 deg
+#: before it (then alpha_bar ~ phi_bar / 2, which the law follows). A shorter path (0.165 m
+#: from start to target for 45 deg) leaves several degrees of yaw; the box's near corner at
+#: the start is 4 mm from the table's edge, and the left tip 0.71 m from its arm's base.
 STARTS = {
     "straight": ((0.0, -0.07, 0.0), (0.0, 0.14, 0.0)),  # 121.5 px, 0, 0
     "s_curve": ((0.05, -0.07, -10.0), (-0.03, 0.14, 5.0)),  # 131.7 px, -32.5, -14.9
     "turn_left_20": ((-0.04, -0.07, -12.0), (0.02, 0.14, 8.0)),  # 127.4 px, 4.1, -22.6
+    "turn_left_45": ((-0.068, -0.042, -45.0), (0.02, 0.17, 0.0)),  # 133.2 px, -22.6, -47.7
 }
+#: The first image's |phi_bar| of ``turn_left_45`` is at least this (deg).
+LARGE_PHI_DEG = 45.0
 
 
 def _start(name):
@@ -104,17 +109,24 @@ def _start(name):
 @pytest.mark.parametrize("name", sorted(STARTS))
 def test_more_starts_park_the_box_projected(name):
     result = _run(name, _start(name))
+    if name == "turn_left_45":
+        first = np.flatnonzero(result.column("active") > 0)[0]
+        assert abs(np.degrees(result.column("phi_bar")[first])) >= LARGE_PHI_DEG
     _assert_parks(result)
     _assert_arms_clean(result)
 
 
-#: The starts also run rendered (about 7 minutes of wall time each on 2 cores: ``long``
-#: tests, run with ``pytest -m long``, outside the default suite's time budget).
-RENDERED_STARTS = ("s_curve", "straight", "turn_left_20")
+#: The starts also run rendered: each takes about 6 minutes of CPU (2800 frames of
+#: 1024 x 768 at 25 Hz, rendered in software). The default suite runs the large turn; the
+#: other three are ``long`` tests (``pytest -m long``), outside its time budget.
+RENDERED_STARTS = (
+    "turn_left_45",
+    *(pytest.param(name, marks=pytest.mark.long) for name in ("s_curve", "straight",
+                                                              "turn_left_20")),
+)
 
 
 @pytest.mark.slow
-@pytest.mark.long
 @pytest.mark.timeout(1800)
 @pytest.mark.parametrize("name", RENDERED_STARTS)
 def test_more_starts_park_the_box_rendered(name):
