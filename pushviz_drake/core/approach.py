@@ -147,6 +147,12 @@ def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
 
 #: How far (m) beyond the planner's waypoints a pusher beside the obstacle first steps out.
 STEP_OUT_MARGIN = 0.01
+#: A pusher this far (m) or less inside the planner's waypoint polygon is on it, not beside
+#: the obstacle. Without it a pusher that reached a corner waypoint was inside in one frame
+#: and outside in the next (rendered corner noise of a millimetre): it was sent alternately
+#: 1 cm out and on to the next corner, turned on the spot towards each in turn and never
+#: drove again (3 of the 20 paper-like scenarios timed out so in rendered mode).
+WAYPOINT_TOLERANCE = 0.005
 
 
 def plan_path_around(
@@ -161,12 +167,19 @@ def plan_path_around(
     beyond them: from right beside the obstacle the way to the next corner runs almost along
     its boundary, and a pusher following it with any heading error would touch the object.
     A ``start`` inside the obstacle (a pusher already touching the object) that cannot step
-    out leaves the obstacle through its nearest vertex.
+    out leaves the obstacle through its nearest vertex. A ``start`` less than
+    ``WAYPOINT_TOLERANCE`` inside the waypoints' polygon counts as on it: that is where a
+    pusher stands when it reaches a waypoint, and measurement noise moves it in and out.
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
-    if point_in_polygon(start, corners) and segment_hits_polygon(start, goal, obstacle):
+    depth = float(edge_distances(corners, start).min())
+    if (
+        point_in_polygon(start, corners)
+        and depth > WAYPOINT_TOLERANCE
+        and segment_hits_polygon(start, goal, obstacle)
+    ):
         i = int(np.argmin(edge_distances(corners, start)))
         edge = corners[(i + 1) % len(corners)] - corners[i]
         out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)

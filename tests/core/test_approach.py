@@ -116,3 +116,19 @@ def test_a_start_right_beside_the_object_first_steps_straight_out():
     for a, b in zip(points[:-1], points[1:], strict=True):
         assert not segment_hits_polygon(a, b, OBSTACLE)
     np.testing.assert_allclose(path[-1], goal)
+
+
+def test_a_pusher_at_a_corner_waypoint_is_sent_on_the_same_way_whatever_the_noise():
+    """A pusher that reached a corner waypoint sits on the waypoint polygon: a millimetre in
+    or out (measurement noise) must not change where it is sent next (it used to alternate
+    between a 1 cm step out and the next corner, turning on the spot for ever)."""
+    corners = inflate_polygon(OBSTACLE, 0.02)
+    corner = corners[np.argmax(corners[:, 0] - corners[:, 1])]  # bottom right (+x, -y)
+    goal = np.array([0.3, 0.45])  # behind the object: round the right end
+    nexts = []
+    for dx in (-0.001, 0.0, 0.001):
+        for dy in (-0.001, 0.0, 0.001):
+            start = corner + np.array([-0.006 + dx, dy])  # just inside the bottom edge
+            nexts.append(plan_path_around(start, goal, OBSTACLE)[0])
+    np.testing.assert_allclose(nexts, [nexts[0]] * len(nexts))
+    assert nexts[0][1] > corner[1] + 0.1  # on to the next corner, not 1 cm out
