@@ -1,6 +1,6 @@
 """Measure the Khepera pipeline's speed and memory and write BENCHMARKS.md.
 
-    python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md] [--suite200]
+    python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md] [--suite200 [--keep DIR]]
 
 Prints a table and writes it (with the machine it ran on) to ``--out``:
 
@@ -14,7 +14,7 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
 - batch throughput: scenarios per minute of ``pushviz bench`` in each mode with 1 and 2
   workers (the paper-like suite's first scenarios), and each worker's peak memory;
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
-  mode with 2 workers (about 20 minutes).
+  mode with 2 workers (10-15 minutes; ``--keep DIR`` keeps its results and summary figure).
 
 Runs are sequential, so nothing of the benchmark competes for the cores; compare numbers
 within one run.
@@ -162,9 +162,17 @@ PAPER_LIKE = ROOT / "examples" / "suites" / "khepera_paper_like_20.yaml"
 RANDOM_200 = ROOT / "examples" / "suites" / "khepera_random_200.yaml"
 
 
-def batch_timing(mode: str, jobs: int, suite: Path = PAPER_LIKE, count: int | None = None) -> dict:
+def batch_timing(
+    mode: str,
+    jobs: int,
+    suite: Path = PAPER_LIKE,
+    count: int | None = None,
+    keep: Path | None = None,
+) -> dict:
     """``run_batch`` over the suite's first ``count`` scenarios in ``mode`` with ``jobs``
-    workers, into a fresh folder: wall time, scenarios per minute, workers' peak memory."""
+    workers, into a fresh folder (``keep``, emptied first, or a temporary one): wall time,
+    scenarios per minute, workers' peak memory."""
+    import shutil
     import tempfile
 
     from pushviz_drake.evaluation.batch import run_batch
@@ -172,9 +180,14 @@ def batch_timing(mode: str, jobs: int, suite: Path = PAPER_LIKE, count: int | No
 
     _, scenarios = load_suite(suite)
     scenarios = scenarios[: count or BATCH_SCENARIOS[mode]]
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as scratch:
+        out = scratch
+        if keep is not None:
+            shutil.rmtree(keep, ignore_errors=True)
+            out = keep
         t0 = time.perf_counter()
-        report = run_batch(scenarios, out, jobs=jobs, mode=mode, progress=False, summary=False)
+        report = run_batch(scenarios, out, jobs=jobs, mode=mode, progress=False,
+                           summary=keep is not None)
         wall = time.perf_counter() - t0
     records = report.records
     return {
@@ -209,7 +222,10 @@ def main(argv=None) -> int:
     parser.add_argument("--frames", type=int, default=40, help="rendered frames per resolution")
     parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
     parser.add_argument("--suite200", action="store_true",
-                        help="also time the 200-scenario projected suite (about 20 min)")
+                        help="also time the 200-scenario projected suite (10-15 min)")
+    parser.add_argument("--keep", type=Path, default=None, metavar="DIR",
+                        help="with --suite200: write that batch's results to DIR (emptied "
+                        "first) instead of a temporary folder")
     args = parser.parse_args(argv)
 
     # The full runs first: a child's peak-memory figure starts from this process's size at
@@ -228,7 +244,7 @@ def main(argv=None) -> int:
     suite200 = None
     if args.suite200:
         print("the 200-scenario random suite, projected, 2 workers ...", file=sys.stderr)
-        suite200 = batch_timing("projected", 2, suite=RANDOM_200, count=200)
+        suite200 = batch_timing("projected", 2, suite=RANDOM_200, count=200, keep=args.keep)
     rows = []
     for width, height in ((640, 480), (1024, 768), (1280, 960)):
         print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
