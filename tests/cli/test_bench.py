@@ -33,7 +33,10 @@ def _results(out):
 @pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
-    suite, out = _suite(tmp_path), tmp_path / "out"
+    # The dual-arm run in the middle (about 40 s against 6 s for a Khepera one) keeps the
+    # batch busy well after the first result, so the interrupt always lands mid-batch.
+    suite = _suite(tmp_path, files=[PAPER[0], EXAMPLES / "dual_arm_fig15.yaml", PAPER[2]])
+    out = tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out)]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
@@ -58,7 +61,7 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
     assert f"{len(kept)} resumed" in printed and "3/3 succeeded" in printed
     assert {p.name: p.stat().st_mtime_ns for p in _results(out) if p.name in first} == first
     records = json.loads((out / "results.json").read_text())
-    assert [r["name"] for r in records] == ["khepera_fig12", "khepera_fig13", "khepera_fig14"]
+    assert [r["name"] for r in records] == ["khepera_fig12", "dual_arm_fig15", "khepera_fig14"]
     for r in records:
         assert r["mode"] == "projected" and r["success"], r
         assert r["final_position_error_m"] < 0.02 and r["final_yaw_error_deg"] < 2.0

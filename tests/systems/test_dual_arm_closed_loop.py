@@ -117,8 +117,14 @@ def test_more_starts_park_the_box_projected(name):
 
 
 #: The starts also run rendered: each takes about 6 minutes of CPU (2800 frames of
-#: 1024 x 768 at 25 Hz, rendered in software), the largest part of the default suite.
-RENDERED_STARTS = ("turn_left_45", "s_curve", "straight", "turn_left_20")
+#: 1024 x 768 at 25 Hz, rendered in software). The default suite runs the large turn; the
+#: other three are ``long`` tests (``pytest -m long``): with them the suite took over 20
+#: minutes on 2 cores.
+RENDERED_STARTS = (
+    "turn_left_45",
+    *(pytest.param(name, marks=pytest.mark.long) for name in ("s_curve", "straight",
+                                                              "turn_left_20")),
+)
 
 
 @pytest.mark.slow
