@@ -76,7 +76,9 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
-    suite, out = _suite(tmp_path), tmp_path / "out"
+    # As above: the long dual-arm run in the middle is under way when the signal comes.
+    suite = _suite(tmp_path, files=[PAPER[0], EXAMPLES / "dual_arm_fig15.yaml", PAPER[2]])
+    out = tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out), "--quiet"]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
@@ -89,7 +91,7 @@ def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     # The second scenario was under way: it finished and was kept; the third never started.
-    assert [p.stem for p in _results(out)] == ["khepera_fig12", "khepera_fig13"]
+    assert [p.stem for p in _results(out)] == ["dual_arm_fig15", "khepera_fig12"]
 
 
 @pytest.mark.slow
