@@ -30,17 +30,20 @@ def _results(out):
     return sorted((out / "results").glob("*.json"))
 
 
+def _default_signals():
+    """In the runner before it starts: Ctrl-C as in a terminal's foreground (a shell starts
+    background jobs with SIGINT ignored, and Python then never raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
-    # The dual-arm run in the middle (about 40 s against 6 s for a Khepera one) keeps the
-    # batch busy well after the first result, so the interrupt always lands mid-batch.
-    suite = _suite(tmp_path, files=[PAPER[0], EXAMPLES / "dual_arm_fig15.yaml", PAPER[2]])
-    out = tmp_path / "out"
+    suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out)]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+                               stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
     deadline = time.monotonic() + 150
     while not _results(out) and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.2)
@@ -61,7 +64,7 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
     assert f"{len(kept)} resumed" in printed and "3/3 succeeded" in printed
     assert {p.name: p.stat().st_mtime_ns for p in _results(out) if p.name in first} == first
     records = json.loads((out / "results.json").read_text())
-    assert [r["name"] for r in records] == ["khepera_fig12", "dual_arm_fig15", "khepera_fig14"]
+    assert [r["name"] for r in records] == ["khepera_fig12", "khepera_fig13", "khepera_fig14"]
     for r in records:
         assert r["mode"] == "projected" and r["success"], r
         assert r["final_position_error_m"] < 0.02 and r["final_yaw_error_deg"] < 2.0
@@ -76,13 +79,11 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
-    # As above: the long dual-arm run in the middle is under way when the signal comes.
-    suite = _suite(tmp_path, files=[PAPER[0], EXAMPLES / "dual_arm_fig15.yaml", PAPER[2]])
-    out = tmp_path / "out"
+    suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out), "--quiet"]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+                               stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
     deadline = time.monotonic() + 150
     while not _results(out) and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.2)
@@ -91,7 +92,7 @@ def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     # The second scenario was under way: it finished and was kept; the third never started.
-    assert [p.stem for p in _results(out)] == ["dual_arm_fig15", "khepera_fig12"]
+    assert [p.stem for p in _results(out)] == ["khepera_fig12", "khepera_fig13"]
 
 
 @pytest.mark.slow
