@@ -174,16 +174,16 @@ def plan_path_around(
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
-    depth = float(edge_distances(corners, start).min())
+    distances = edge_distances(corners, start)
+    i = int(np.argmin(distances))  # the nearest edge; distances[i] is the depth inside
     if (
         point_in_polygon(start, corners)
-        and depth > WAYPOINT_TOLERANCE
+        and distances[i] > WAYPOINT_TOLERANCE
         and segment_hits_polygon(start, goal, obstacle)
     ):
-        i = int(np.argmin(edge_distances(corners, start)))
         edge = corners[(i + 1) % len(corners)] - corners[i]
         out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-        step = start + out * (float(edge_distances(corners, start)[i]) + STEP_OUT_MARGIN)
+        step = start + out * (float(distances[i]) + STEP_OUT_MARGIN)
         if not point_in_polygon(step, corners):
             return [step, *plan_path_around(step, goal, obstacle,
                                             waypoint_margin=waypoint_margin)]

@@ -183,9 +183,7 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
         self._status = tuple(
             self.DeclareVectorInputPort(name=f"arm_status_{i}", size=4) for i in (0, 1)
         )
-        self._mode = self.DeclareDiscreteState(
-            initial_mode()
-        )
+        self._mode = self.DeclareDiscreteState(initial_mode())
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )

@@ -164,9 +164,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         self._servo = self.DeclareAbstractInputPort(
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
-        self._mode = self.DeclareDiscreteState(
-            initial_mode()
-        )
+        self._mode = self.DeclareDiscreteState(initial_mode())
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )
