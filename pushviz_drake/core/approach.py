@@ -148,11 +148,45 @@ def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
 #: How far (m) beyond the planner's waypoints a pusher beside the obstacle first steps out.
 STEP_OUT_MARGIN = 0.01
 #: A pusher this far (m) or less inside the planner's waypoint polygon is on it, not beside
-#: the obstacle. Without it a pusher that reached a corner waypoint was inside in one frame
-#: and outside in the next (rendered corner noise of a millimetre): it was sent alternately
-#: 1 cm out and on to the next corner, turned on the spot towards each in turn and never
-#: drove again (3 of the 20 paper-like scenarios timed out so in rendered mode).
+#: the obstacle, unless it is already stepping out (then any depth counts: a hysteresis band
+#: of this width). Without the band a pusher that reached a corner waypoint was inside in one
+#: frame and outside in the next (rendered corner noise of a millimetre): it was sent
+#: alternately 1 cm out and on to the next corner, turned on the spot towards each in turn and
+#: never drove again (3 of the 20 paper-like scenarios timed out so in rendered mode). Without
+#: the hysteresis the same happened at the band's inner edge (scenario 0002 of that suite).
 WAYPOINT_TOLERANCE = 0.005
+
+
+def step_out_point(
+    start: np.ndarray,
+    goal: np.ndarray,
+    obstacle: np.ndarray,
+    *,
+    waypoint_margin: float = 0.02,
+    stepping_out: bool = False,
+) -> np.ndarray | None:
+    """Where a pusher beside the obstacle first steps out to, or None when it need not.
+
+    A ``start`` inside the waypoint polygon (the obstacle grown by ``waypoint_margin``) by more
+    than ``WAYPOINT_TOLERANCE`` (by anything when ``stepping_out``: it was sent out last frame),
+    with the goal not in sight, steps straight out through the polygon's nearest edge to
+    ``STEP_OUT_MARGIN`` beyond it. None as well when that step would not leave the polygon
+    (a start deep inside, touching the object).
+    """
+    corners = inflate_polygon(obstacle, waypoint_margin)
+    distances = edge_distances(corners, start)
+    i = int(np.argmin(distances))  # the nearest edge; distances[i] is the depth inside
+    tolerance = 0.0 if stepping_out else WAYPOINT_TOLERANCE
+    if not (
+        point_in_polygon(start, corners)
+        and distances[i] > tolerance
+        and segment_hits_polygon(start, goal, obstacle)
+    ):
+        return None
+    edge = corners[(i + 1) % len(corners)] - corners[i]
+    out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+    step = start + out * (float(distances[i]) + STEP_OUT_MARGIN)
+    return None if point_in_polygon(step, corners) else step
 
 
 def plan_path_around(
@@ -162,31 +196,19 @@ def plan_path_around(
 
     A visibility graph over the obstacle's vertices pushed out by ``waypoint_margin`` (so that
     edges between neighbouring waypoints clear the obstacle). Returns the waypoints after
-    ``start``, ending with ``goal``. A ``start`` closer to the obstacle than those waypoints,
-    with the goal not in sight, first steps straight out through the nearest edge to just
-    beyond them: from right beside the obstacle the way to the next corner runs almost along
-    its boundary, and a pusher following it with any heading error would touch the object.
-    A ``start`` inside the obstacle (a pusher already touching the object) that cannot step
-    out leaves the obstacle through its nearest vertex. A ``start`` less than
-    ``WAYPOINT_TOLERANCE`` inside the waypoints' polygon counts as on it: that is where a
-    pusher stands when it reaches a waypoint, and measurement noise moves it in and out.
+    ``start``, ending with ``goal``. A ``start`` closer to the obstacle than those waypoints
+    (by more than ``WAYPOINT_TOLERANCE``), with the goal not in sight, first steps straight out
+    (:func:`step_out_point`): from right beside the obstacle the way to the next corner runs
+    almost along its boundary, and a pusher following it with any heading error would touch
+    the object. A ``start`` inside the obstacle (a pusher already touching the object) that
+    cannot step out leaves the obstacle through its nearest vertex.
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
+    step = step_out_point(start, goal, obstacle, waypoint_margin=waypoint_margin)
+    if step is not None:
+        return [step, *plan_path_around(step, goal, obstacle, waypoint_margin=waypoint_margin)]
     corners = inflate_polygon(obstacle, waypoint_margin)
-    distances = edge_distances(corners, start)
-    i = int(np.argmin(distances))  # the nearest edge; distances[i] is the depth inside
-    if (
-        point_in_polygon(start, corners)
-        and distances[i] > WAYPOINT_TOLERANCE
-        and segment_hits_polygon(start, goal, obstacle)
-    ):
-        edge = corners[(i + 1) % len(corners)] - corners[i]
-        out = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-        step = start + out * (float(distances[i]) + STEP_OUT_MARGIN)
-        if not point_in_polygon(step, corners):
-            return [step, *plan_path_around(step, goal, obstacle,
-                                            waypoint_margin=waypoint_margin)]
     nodes = [start, goal, *corners]
 
     def visible(i: int, j: int) -> bool:
@@ -294,40 +316,49 @@ def approach_command(
     y_O: np.ndarray,
     obstacle: np.ndarray,
     max_speed: float,
-) -> tuple[float, float, bool]:
-    """(v, omega, arrived) of one pusher in an approach phase, all in the object frame.
+    stepping_out: bool = False,
+) -> tuple[float, float, bool, bool]:
+    """(v, omega, arrived, stepping_out) of one pusher in an approach phase, all in the object
+    frame.
 
     ``obstacle``: the object's footprint grown by the pusher radius plus a clearance. TRAVEL
     follows :func:`plan_path_around` to the standoff; ALIGN turns on the spot to ``y_O``;
     CONTACT creeps at half speed towards the pushing point until the pusher's rim is within
     ``CONTACT_TOLERANCE`` of the contour's tangent line at the point (pushing along an oblique
     ``y_O`` slides the pusher along the face, so the contact position itself is not a goal).
+    The returned ``stepping_out`` says that TRAVEL sent the pusher out from beside the object
+    (:func:`step_out_point`); the caller passes it back next frame, which keeps the pusher
+    stepping out until it has left the waypoint polygon.
     """
     position = np.asarray(position, dtype=float)
     if phase == Phase.TRAVEL:
         if np.linalg.norm(targets.standoff - position) < STANDOFF_TOLERANCE:
-            return 0.0, 0.0, True
+            return 0.0, 0.0, True, False
         escape_zone = inflate_polygon(obstacle, ESCAPE_MARGIN)
         if point_in_polygon(position, escape_zone):
             # Too close to the object to plan around it (a start next to it, or a robot
             # knocked against it): get clear first, or it drags the object along.
             v, omega = escape_command(position, heading, escape_zone, max_speed=max_speed)
-            return v, omega, False
-        waypoint = plan_path_around(position, targets.standoff, obstacle)[0]
+            return v, omega, False, False
+        step = step_out_point(position, targets.standoff, obstacle, stepping_out=stepping_out)
+        if step is None:
+            waypoint = plan_path_around(position, targets.standoff, obstacle)[0]
+        else:
+            waypoint = step
         v, omega = go_to_point(position, heading, waypoint, max_speed=max_speed)
-        return v, omega, False
+        return v, omega, False, step is not None
     if phase == Phase.ALIGN:
         error = abs(signed_angle(heading, y_O))
-        return 0.0, turn_to(heading, y_O), bool(error < ALIGN_TOLERANCE)
+        return 0.0, turn_to(heading, y_O), bool(error < ALIGN_TOLERANCE), False
     if phase == Phase.CONTACT:
         gap = float((targets.contact - position) @ targets.normal)
         if gap < CONTACT_TOLERANCE:
-            return 0.0, 0.0, True
+            return 0.0, 0.0, True, False
         v, omega = go_to_point(
             position, heading, targets.point, max_speed=0.5 * max_speed, slow_radius=0.02
         )
-        return v, omega, False
-    return 0.0, 0.0, False
+        return v, omega, False, False
+    return 0.0, 0.0, False, False
 
 
 #: TRAVEL first drives a pusher straight out of the obstacle grown by this much (m; negative:

@@ -37,6 +37,8 @@ class PusherCommands:
     v: tuple[float, float] = (0.0, 0.0)
     omega: tuple[float, float] = (0.0, 0.0)
     arrived: tuple[bool, bool] = (False, False)
+    #: Sent out from beside the object in TRAVEL (see ``approach_command``).
+    stepping_out: tuple[bool, bool] = (False, False)
 
 
 #: Telemetry layout of the adapter (one row per camera frame).
@@ -165,6 +167,9 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
         self._mode = self.DeclareDiscreteState(initial_mode())
+        # Per pusher, 1 while TRAVEL is stepping it out from beside the object (the
+        # planner's hysteresis, see approach_command).
+        self._stepping = self.DeclareDiscreteState(2)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )
@@ -216,6 +221,8 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         if phase == Phase.PUSH:
             return self._push(features, context, selection, role)
         v, omega, arrived = [0.0, 0.0], [0.0, 0.0], [False, False]
+        stepping = [False, False]
+        latched = context.get_discrete_state(self._stepping).get_value()
         positions, headings, remaining = np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2)
         H = features.object_homography
         H_inv = invert_homography(H)
@@ -238,7 +245,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             )
             positions[robot], headings[robot] = position, heading
             remaining[robot] = float(np.linalg.norm(targets.standoff - position))
-            v[robot], omega[robot], arrived[robot] = approach_command(
+            v[robot], omega[robot], arrived[robot], stepping[robot] = approach_command(
                 phase,
                 position=position,
                 heading=heading,
@@ -246,6 +253,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
                 y_O=selection.y_O,
                 obstacle=self._obstacle,
                 max_speed=self._approach_speed,
+                stepping_out=bool(latched[robot]),
             )
         if phase == Phase.TRAVEL and all(p.valid for p in features.pushers):
             for robot, stop in enumerate(
@@ -253,7 +261,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             ):
                 if stop:
                     v[robot] = 0.0
-        return PusherCommands(tuple(v), tuple(omega), tuple(arrived))
+        return PusherCommands(tuple(v), tuple(omega), tuple(arrived), tuple(stepping))
 
     def _retreat(self, features: ImageFeatures) -> PusherCommands:
         H_inv = invert_homography(features.object_homography)
@@ -328,6 +336,13 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     # -- events and outputs ------------------------------------------------------------------
     def _assign_role(self, features, selection) -> int | None:
         return self._assign(features, selection)
+
+    def _update(self, context, discrete_state):
+        super()._update(context, discrete_state)
+        stepping = self._commands.Eval(context).stepping_out
+        discrete_state.get_mutable_vector(self._stepping).SetFromVector(
+            np.array(stepping, dtype=float)
+        )
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)

@@ -9,6 +9,7 @@ import pytest
 
 from pushviz_drake.core.approach import (
     ESCAPE_CONE,
+    WAYPOINT_TOLERANCE,
     Phase,
     approach_command,
     approach_targets,
@@ -21,6 +22,7 @@ from pushviz_drake.core.approach import (
     point_in_polygon,
     retreat_command,
     segment_hits_polygon,
+    step_out_point,
 )
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
@@ -97,10 +99,10 @@ def test_travel_from_inside_the_grown_footprint_escapes_before_planning():
     grown = inflate_polygon(BOX, 0.1)
     targets = approach_targets(np.array([0.0, -0.2]), np.array([0.0, 1.0]), np.array([0.0, 1.0]),
                                radius=0.065, standoff=0.12)
-    v, omega, arrived = approach_command(
+    command = approach_command(
         Phase.TRAVEL, position=np.array([0.1, 0.27]), heading=np.array([0.0, 1.0]),
         targets=targets, y_O=np.array([0.0, 1.0]), obstacle=grown, max_speed=0.1)
-    assert (v, omega, arrived) == (0.1, 0.0, False)  # straight out, away from the box
+    assert command == (0.1, 0.0, False, False)  # straight out, away from the box
 
 
 def test_a_start_right_beside_the_object_first_steps_straight_out():
@@ -132,3 +134,37 @@ def test_a_pusher_at_a_corner_waypoint_is_sent_on_the_same_way_whatever_the_nois
             nexts.append(plan_path_around(start, goal, OBSTACLE)[0])
     np.testing.assert_allclose(nexts, [nexts[0]] * len(nexts))
     assert nexts[0][1] > corner[1] + 0.1  # on to the next corner, not 1 cm out
+
+
+def test_a_pusher_sent_out_keeps_stepping_out_until_it_has_left_the_waypoint_polygon():
+    """Hysteresis at the tolerance band's inner edge. A pusher at the bottom left corner
+    waypoint, just over WAYPOINT_TOLERANCE inside the bottom edge, on its way up the left
+    side: sent out (down) once, it must go on out, not be sent up the side as soon as noise
+    puts it back within the band (it turned on the spot between the two for ever)."""
+    corners = inflate_polygon(OBSTACLE, 0.02)
+    corner = corners[np.argmin(corners[:, 0] + corners[:, 1])]  # bottom left (-x, -y)
+    goal = np.array([-0.3, 0.45])  # behind the object, round its left end
+    heading = np.array([0.0, -1.0])  # facing down: the way out through the bottom edge
+    targets = approach_targets(goal, np.array([0.0, -1.0]), np.array([0.0, -1.0]),
+                               radius=0.0, standoff=0.0)
+
+    def command(depth: float, stepping_out: bool):
+        position = corner + np.array([0.008, depth])  # 8 mm in from the left edge
+        return approach_command(
+            Phase.TRAVEL, position=position, heading=heading, targets=targets,
+            y_O=np.array([0.0, -1.0]), obstacle=OBSTACLE, max_speed=0.1,
+            stepping_out=stepping_out)
+
+    v, omega, arrived, stepping = command(WAYPOINT_TOLERANCE + 0.0002, False)
+    assert stepping and v > 0.0 and omega == pytest.approx(0.0, abs=1e-9)  # out, straight on
+    for depth in (WAYPOINT_TOLERANCE - 0.0002, 0.002, 0.0002):  # noise, then on its way out
+        v, omega, arrived, stepping = command(depth, True)
+        assert stepping and v > 0.0 and omega == pytest.approx(0.0, abs=1e-9)
+    # Out of the polygon: on to the next corner up the side (a turn on the spot first).
+    v, omega, arrived, stepping = command(-0.0002, True)
+    assert not stepping and v == 0.0 and abs(omega) > 0.0
+    # Not sent out before, the same start within the band goes up the side.
+    assert command(WAYPOINT_TOLERANCE - 0.0002, False)[3] is False
+    start = corner + np.array([0.008, WAYPOINT_TOLERANCE - 0.0002])
+    assert step_out_point(start, goal, OBSTACLE) is None
+    assert step_out_point(start, goal, OBSTACLE, stepping_out=True)[1] < corners[:, 1].min()
