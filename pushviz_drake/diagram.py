@@ -635,12 +635,12 @@ def run_scenario(
 
     def monitor(root_context):
         t = root_context.get_time()
-        phase = Phase(int(adapter_context.get_discrete_state(0).GetAtIndex(0)))
+        phase = adapter_context.get_discrete_state(0).GetAtIndex(0)  # a Phase, as a float
         if progress:
             row = controller.GetOutputPort("telemetry").Eval(
                 controller.GetMyContextFromRoot(root_context)
             )
-            report(t, phase, row[2], row[4])
+            report(t, Phase(int(phase)), row[2], row[4])
         if phase == Phase.DONE:
             if not done_at:
                 done_at.append(t)

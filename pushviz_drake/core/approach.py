@@ -129,7 +129,7 @@ def edge_distances(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
     vertex i -> i+1): shape (n,) or (..., n)."""
     a = np.asarray(polygon, dtype=float)
     rel = np.asarray(point, dtype=float)[..., None, :] - a  # (..., n, 2)
-    edges = np.roll(a, -1, axis=0) - a
+    edges = np.concatenate([a[1:], a[:1]]) - a
     t = np.einsum("...ij,ij->...i", rel, edges) / np.einsum("ij,ij->i", edges, edges)
     return np.linalg.norm(rel - np.clip(t, 0.0, 1.0)[..., None] * edges, axis=-1)
 

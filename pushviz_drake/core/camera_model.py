@@ -188,7 +188,12 @@ class PinholeCamera:
     def in_view(self, points_W) -> np.ndarray | bool:
         """Whether each world point is in front of the camera and inside the image rectangle."""
         P = np.asarray(points_W, dtype=float)
-        uv = np.atleast_2d(self.project(P))
+        inside = self.pixels_in_view(np.atleast_2d(self.project(P)))
+        return bool(inside[0]) if P.ndim == 1 else inside
+
+    def pixels_in_view(self, uv: np.ndarray) -> np.ndarray:
+        """Whether each of the (N, 2) projected pixels (from :meth:`project`; NaN: behind the
+        camera) lies inside the image rectangle."""
         with np.errstate(invalid="ignore"):
             inside = (
                 np.isfinite(uv).all(axis=1)
@@ -197,7 +202,7 @@ class PinholeCamera:
                 & (uv[:, 1] >= -0.5)
                 & (uv[:, 1] <= self.height - 0.5)
             )
-        return bool(inside[0]) if P.ndim == 1 else inside
+        return inside
 
 
 def plane_to_image_homography(camera: PinholeCamera, plane_z: float = 0.0) -> np.ndarray:

@@ -277,7 +277,8 @@ def _to_grey(image: np.ndarray) -> np.ndarray:
 def _quad_area(quad: np.ndarray) -> float:
     """Shoelace area of a (4, 2) quad, signed positive for CCW vertices in a y-up frame."""
     x, y = quad[:, 0], quad[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    following = [1, 2, 3, 0]
+    return 0.5 * float(np.dot(x, y[following]) - np.dot(x[following], y))
 
 
 def _marker_area(quad_img: np.ndarray) -> float:

@@ -54,8 +54,9 @@ def _project_layout(
     for marker_id, corners_B in layout.corners_by_id().items():
         p_B = np.column_stack([corners_B, np.full(4, float(height)), np.ones(4)])
         p_W = (p_B @ X_WB.T)[:, :3]
-        if np.all(camera.in_view(p_W)):
-            found[marker_id] = camera.project(p_W)
+        uv = camera.project(p_W)
+        if np.all(camera.pixels_in_view(uv)):
+            found[marker_id] = uv
     return found
 
 

@@ -18,6 +18,7 @@ from pushviz_drake.core.push_points import ContourError
 from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.systems.memo import declare_memo, memoized
 
 
 @dataclass(frozen=True)
@@ -212,6 +213,7 @@ class VisualServoController(LeafSystem):
             self._selection.ticket(),
             self.xd_ticket(),
         }
+        self._memo = declare_memo(self, "last servo output")
         self._servo = self.DeclareAbstractOutputPort(
             name="servo",
             alloc=lambda: AbstractValue.Make(ServoOutput()),
@@ -264,7 +266,11 @@ class VisualServoController(LeafSystem):
             discrete_state.get_mutable_vector(self._converged).SetAtIndex(0, 1.0)
 
     def _calc_servo(self, context, output):
-        output.set_value(self._measure(context))
+        inputs = (self._features.Eval(context), self._selection.Eval(context))
+        converged = float(context.get_discrete_state(self._converged).GetAtIndex(0))
+        output.set_value(
+            memoized(self._memo, context, inputs, (converged,), lambda: self._measure(context))
+        )
 
     def _calc_telemetry(self, context, output):
         out = self._servo.Eval(context)

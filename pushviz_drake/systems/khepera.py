@@ -21,6 +21,7 @@ from pushviz_drake.core.homography import apply_homography, invert_homography, u
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+from pushviz_drake.systems.memo import declare_memo, memoized
 from pushviz_drake.systems.push_phases import (
     COUNT,
     REASON,
@@ -179,6 +180,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             self._servo.ticket(),
             self.xd_ticket(),
         }
+        self._memo = declare_memo(self, "last pusher commands")
         self._commands = self.DeclareAbstractOutputPort(
             name="pusher_commands",
             alloc=lambda: AbstractValue.Make(PusherCommands()),
@@ -346,7 +348,21 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
 
     def _calc_commands(self, context, output):
         phase, role = self._mode_of(context)
-        output.set_value(self._compute(context, phase, role))
+        inputs = (
+            self._features.Eval(context),
+            self._selection.Eval(context),
+            self._servo.Eval(context),
+        )
+        latched = tuple(context.get_discrete_state(self._stepping).get_value())
+        output.set_value(
+            memoized(
+                self._memo,
+                context,
+                inputs,
+                (phase, role, latched),
+                lambda: self._compute(context, phase, role),
+            )
+        )
 
     def _calc_wheels(self, context, output, i: int):
         commands = self._commands.Eval(context)
