@@ -14,6 +14,7 @@ selected pushing points.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from dataclasses import dataclass
@@ -81,7 +82,15 @@ def inflate_polygon(polygon: np.ndarray, distance: float) -> np.ndarray:
     ``distance`` (corners are cut no closer than ``distance``), so the result contains the
     Minkowski sum of the polygon and a disc of that radius.
     """
-    polygon = np.asarray(polygon, dtype=float)
+    polygon = np.ascontiguousarray(polygon, dtype=float)
+    return _inflated(polygon.tobytes(), polygon.shape, float(distance))
+
+
+@functools.lru_cache(maxsize=256)
+def _inflated(data: bytes, shape: tuple, distance: float) -> np.ndarray:
+    """inflate_polygon of the polygon with these bytes, computed once: the adapters grow
+    the same footprint by the same margins every frame. Read-only, as it is shared."""
+    polygon = np.frombuffer(data, dtype=float).reshape(shape)
     n = len(polygon)
     out = np.empty_like(polygon)
     for i in range(n):
@@ -92,6 +101,7 @@ def inflate_polygon(polygon: np.ndarray, distance: float) -> np.ndarray:
         bisector = n1 + n2
         bisector /= np.linalg.norm(bisector)
         out[i] = polygon[i] + bisector * distance / max(float(bisector @ n1), 0.2)
+    out.flags.writeable = False
     return out
 
 
@@ -208,11 +218,22 @@ def plan_path_around(
     step = step_out_point(start, goal, obstacle, waypoint_margin=waypoint_margin)
     if step is not None:
         return [step, *plan_path_around(step, goal, obstacle, waypoint_margin=waypoint_margin)]
+    obstacle = np.ascontiguousarray(obstacle, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
     nodes = [start, goal, *corners]
+    corner_sight, corner_lengths = _corner_graph(
+        obstacle.tobytes(), obstacle.shape, float(waypoint_margin)
+    )
 
     def visible(i: int, j: int) -> bool:
+        if i >= 2 and j >= 2:
+            return bool(corner_sight[i - 2, j - 2])
         return not segment_hits_polygon(nodes[i], nodes[j], obstacle)
+
+    def length(i: int, j: int) -> float:
+        if i >= 2 and j >= 2:
+            return float(corner_lengths[i - 2, j - 2])
+        return float(np.linalg.norm(nodes[j] - nodes[i]))
 
     # Dijkstra from node 0 to node 1.
     count = len(nodes)
@@ -232,7 +253,7 @@ def plan_path_around(
                 continue
             if not (visible(i, j) or (i == 0 and start_inside and j >= 2)):
                 continue
-            nd = d + float(np.linalg.norm(nodes[j] - nodes[i]))
+            nd = d + length(i, j)
             if nd < dist[j]:
                 dist[j] = nd
                 prev[j] = i
@@ -245,6 +266,25 @@ def plan_path_around(
         path.append(nodes[k])
         k = int(prev[k])
     return path[::-1]
+
+
+@functools.lru_cache(maxsize=256)
+def _corner_graph(data: bytes, shape: tuple, waypoint_margin: float):
+    """Which of the waypoint corners see each other past the obstacle, and how far apart
+    they are: (n, n) arrays, the same every frame for one obstacle and margin."""
+    obstacle = np.frombuffer(data, dtype=float).reshape(shape)
+    corners = inflate_polygon(obstacle, waypoint_margin)
+    n = len(corners)
+    sight = np.zeros((n, n), dtype=bool)
+    lengths = np.zeros((n, n))
+    for a in range(n):
+        for b in range(n):
+            if a != b:
+                sight[a, b] = not segment_hits_polygon(corners[a], corners[b], obstacle)
+                lengths[a, b] = float(np.linalg.norm(corners[b] - corners[a]))
+    sight.flags.writeable = False
+    lengths.flags.writeable = False
+    return sight, lengths
 
 
 def go_to_point(

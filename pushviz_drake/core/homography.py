@@ -13,8 +13,11 @@ import numpy as np
 def apply_homography(H: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Map (2,) or (N, 2) points through the 3 x 3 homography ``H``."""
     points = np.asarray(points, dtype=float)
-    flat = np.atleast_2d(points)
-    homogeneous = np.hstack([flat, np.ones((len(flat), 1))]) @ np.asarray(H, dtype=float).T
+    flat = points.reshape(-1, 2)
+    homogeneous = np.empty((len(flat), 3))
+    homogeneous[:, :2] = flat
+    homogeneous[:, 2] = 1.0
+    homogeneous = homogeneous @ np.asarray(H, dtype=float).T
     mapped = homogeneous[:, :2] / homogeneous[:, 2:3]
     return mapped[0] if points.ndim == 1 else mapped
 
