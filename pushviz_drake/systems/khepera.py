@@ -104,7 +104,9 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     The approach is planned in the
     object frame, reached through the measured object homography (pusher markers and the
     object's top face share one plane). Which pusher takes which pushing point is decided at
-    the start by the shorter total distance.
+    the start by the shorter total distance. A robot that TRAVEL sends out from beside the
+    object keeps stepping out until it has left the planner's waypoint polygon (a second
+    discrete state, one flag per robot; see ``approach_command``).
 
     While pushing, robot i at image position p_i with heading h_i pushes point P_i:
     v_i = (v + r_ix omega) (62)-(63), with r_ix the lateral lever arm from the object's
