@@ -104,7 +104,8 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     The approach is planned in the
     object frame, reached through the measured object homography (pusher markers and the
     object's top face share one plane). Which pusher takes which pushing point is decided at
-    the start by the shorter total distance. A robot that TRAVEL sends out from beside the
+    the start: the pairing whose longer path around the object is shorter (``assign_pushers``).
+    A robot that TRAVEL sends out from beside the
     object keeps stepping out until it has left the planner's waypoint polygon (a second
     discrete state, one flag per robot; see ``approach_command``).
 
@@ -280,7 +281,7 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         return PusherCommands(tuple(v), (0.0, 0.0), tuple(arrived))
 
     def _assign(self, features: ImageFeatures, selection) -> int:
-        """Index of the pusher that takes P_L: the pairing with the shorter total distance."""
+        """Index of the pusher that takes P_L (``assign_pushers``)."""
         H_inv = invert_homography(features.object_homography)
         positions = np.array([apply_homography(H_inv, p.position) for p in features.pushers])
         standoffs = tuple(
