@@ -101,11 +101,10 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     (robots halted), and so does losing sight of the object or of a robot for more than
     ``lost_timeout`` seconds (meanwhile a robot whose marker is not found turns slowly on the
     spot during the approach, at ``SEARCH_TURN_RATE``, and is not driven).
-    The approach is planned in the
-    object frame, reached through the measured object homography (pusher markers and the
-    object's top face share one plane). Which pusher takes which pushing point is decided at
-    the start: the pairing whose longer path around the object is shorter (``assign_pushers``).
-    A robot that TRAVEL sends out from beside the
+    The approach is planned in the object frame, reached through the measured object
+    homography (pusher markers and the object's top face share one plane). Which pusher takes
+    which pushing point is decided at the start: the pairing whose longer path around the
+    object is shorter (``assign_pushers``). A robot that TRAVEL sends out from beside the
     object keeps stepping out until it has left the planner's waypoint polygon (a second
     discrete state, one flag per robot; see ``approach_command``).
 
