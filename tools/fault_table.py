@@ -5,9 +5,9 @@
 
 Every scenario of the suite (default: examples/suites/khepera_paper_like_20.yaml) is run once
 per fault setting below, with the scenario's stall recovery (``max_reselections`` as given)
-and without it (``max_reselections: 0``), in projected mode; ``--rendered`` adds the image
-faults, which only exist in rendered images, in rendered mode, and a rendered baseline (with
-recovery only). Results go to
+and without it (``max_reselections: 0``), in projected mode; ``--rendered`` adds, in
+rendered mode, the faults that are in the image (darker, blurred and noisy images, and the
+occluder drawn into them) and a rendered baseline (with recovery only). Results go to
 ``DIR/<setting>_<recovery>/`` through the batch runner (so an interrupted table resumes), and
 the table is printed as Markdown and written to ``DIR/fault_table.md``.
 """
@@ -59,6 +59,11 @@ RENDERED_SETTINGS = (
     FaultSetting("none", "-", "rendered", plain=False),
     FaultSetting("image faults", "brightness 0.6, blur 1 px, noise 6 levels", "rendered",
                  {"brightness": 0.6, "blur_px": 1.0, "image_noise": 6.0}),
+    # Rendered, the bar is drawn into the image (projected, it only hides the markers it
+    # covers): the extractor sees what it does to the markers' edges.
+    FaultSetting("occluder", "150 px bar, 100 px/s, from 20 s", "rendered",
+                 {"occluder_width_px": 150.0, "occluder_speed_px_s": 100.0,
+                  "occluder_start_time": 20.0}),
 )
 
 
