@@ -39,14 +39,17 @@ class FaultSetting:
     plain: bool = True
 
 
+#: The passing occluder, run in both modes.
+OCCLUDER = {"occluder_width_px": 150.0, "occluder_speed_px_s": 100.0,
+            "occluder_start_time": 20.0}
+OCCLUDER_LEVEL = "150 px bar, 100 px/s, from 20 s"
+
 SETTINGS = (
     FaultSetting("none", "-", "projected"),
     FaultSetting("pixel noise", "sigma 1 px", "projected", {"pixel_noise_px": 1.0}),
     FaultSetting("dropped frames", "30 %", "projected", {"drop_rate": 0.3}),
     FaultSetting("latency", "0.3 s", "projected", {"latency": 0.3}),
-    FaultSetting("occluder", "150 px bar, 100 px/s, from 20 s", "projected",
-                 {"occluder_width_px": 150.0, "occluder_speed_px_s": 100.0,
-                  "occluder_start_time": 20.0}),
+    FaultSetting("occluder", OCCLUDER_LEVEL, "projected", OCCLUDER),
     FaultSetting("low pusher friction", "0.4 (planned 0.6)", "projected",
                  {"pusher_friction": 0.4}),
     FaultSetting("heavier box", "5 kg (15 N of the robots' 16 N)", "projected",
@@ -61,9 +64,7 @@ RENDERED_SETTINGS = (
                  {"brightness": 0.6, "blur_px": 1.0, "image_noise": 6.0}),
     # Rendered, the bar is drawn into the image (projected, it only hides the markers it
     # covers): the extractor sees what it does to the markers' edges.
-    FaultSetting("occluder", "150 px bar, 100 px/s, from 20 s", "rendered",
-                 {"occluder_width_px": 150.0, "occluder_speed_px_s": 100.0,
-                  "occluder_start_time": 20.0}),
+    FaultSetting("occluder", OCCLUDER_LEVEL, "rendered", OCCLUDER),
 )
 
 

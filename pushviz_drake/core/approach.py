@@ -155,6 +155,8 @@ def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
     return True
 
 
+#: How far (m) outside the obstacle the planner's corner waypoints lie.
+WAYPOINT_MARGIN = 0.02
 #: How far (m) beyond the planner's waypoints a pusher beside the obstacle first steps out.
 STEP_OUT_MARGIN = 0.01
 #: A pusher this far (m) or less inside the planner's waypoint polygon is on it, not beside
@@ -172,7 +174,7 @@ def step_out_point(
     goal: np.ndarray,
     obstacle: np.ndarray,
     *,
-    waypoint_margin: float = 0.02,
+    waypoint_margin: float = WAYPOINT_MARGIN,
     stepping_out: bool = False,
 ) -> np.ndarray | None:
     """Where a pusher beside the obstacle first steps out to, or None when it need not.
@@ -200,7 +202,11 @@ def step_out_point(
 
 
 def plan_path_around(
-    start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float = 0.02
+    start: np.ndarray,
+    goal: np.ndarray,
+    obstacle: np.ndarray,
+    *,
+    waypoint_margin: float = WAYPOINT_MARGIN,
 ) -> list[np.ndarray]:
     """Shortest waypoint list from ``start`` to ``goal`` that keeps out of a convex obstacle.
 
@@ -218,6 +224,15 @@ def plan_path_around(
     step = step_out_point(start, goal, obstacle, waypoint_margin=waypoint_margin)
     if step is not None:
         return [step, *plan_path_around(step, goal, obstacle, waypoint_margin=waypoint_margin)]
+    return _path_via_corners(start, goal, obstacle, waypoint_margin=waypoint_margin)
+
+
+def _path_via_corners(
+    start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float
+) -> list[np.ndarray]:
+    """:func:`plan_path_around` without the step out: Dijkstra over the visibility graph."""
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
     obstacle = np.ascontiguousarray(obstacle, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
     nodes = [start, goal, *corners]
@@ -380,9 +395,12 @@ def approach_command(
             # knocked against it): get clear first, or it drags the object along.
             v, omega = escape_command(position, heading, escape_zone, max_speed=max_speed)
             return v, omega, False, False
+        # step_out_point is plan_path_around's first step, here with the hysteresis.
         step = step_out_point(position, targets.standoff, obstacle, stepping_out=stepping_out)
         if step is None:
-            waypoint = plan_path_around(position, targets.standoff, obstacle)[0]
+            waypoint = _path_via_corners(
+                position, targets.standoff, obstacle, waypoint_margin=WAYPOINT_MARGIN
+            )[0]
         else:
             waypoint = step
         v, omega = go_to_point(position, heading, waypoint, max_speed=max_speed)
