@@ -190,6 +190,7 @@ def add_arm(
     )
 
     from pushviz_drake.scene.contact import pusher_proximity_properties  # noqa: PLC0415
+    from pushviz_drake.scene.mesh_cache import capsule_mesh  # noqa: PLC0415
 
     name = f"{name_prefix}{ARM_SIDES[side]}"
     instance = plant.AddModelInstance(f"arm_{name}")
@@ -300,7 +301,7 @@ def add_arm(
             plant.RegisterVisualGeometry(
                 body=link,
                 X_BG=RigidTransform(p=[0.0, 0.0, 0.5 * length]),
-                shape=Capsule(radius=LINK_RADII[i], length=max(length, 0.01)),
+                shape=Mesh(filename=str(capsule_mesh(LINK_RADII[i], max(length, 0.01)))),
                 name=f"{name}_link{i + 1}_visual",
                 diffuse_color=list(LINK_RGBA),
             )

@@ -1,4 +1,5 @@
-"""Textured prism meshes (OBJ + MTL + PNG) generated from footprints and marker layouts.
+"""Meshes the scene generates: textured prisms (OBJ + MTL + PNG) from footprints and marker
+layouts, and plain low-polygon capsules (OBJ) for the arms' links.
 
 Every body the camera must see (the pushed object, each pusher's top plate) is a right prism
 over a convex footprint whose top face carries a marker texture. The meshes depend on scenario
@@ -23,6 +24,13 @@ follow that module's convention ``u = (x - x_min) / (x_max - x_min)``,
 ``v = (y - y_min) / (y_max - y_min)`` over the layout's bounding box. Side and bottom faces use
 material ``side`` (flat colour ``Kd``); they carry dummy UVs (0, 0) because Drake's OBJ reader
 wants every face of a mesh to have texture coordinates once any face has them.
+
+Capsules (:func:`capsule_mesh`) have no material: the colour is the geometry's diffuse
+property. They stand in for ``Capsule`` as *visual* geometry only (collision keeps Drake's
+exact ``Capsule``): RenderEngineVtk tessellates a ``Capsule`` finely, and the dual arm's
+fourteen link capsules, which cover much of the head camera's view, made up about half of
+a rendered frame's cost. 24 sides and 6 rings per hemisphere keep the silhouette within
+0.9 % of the radius (r (1 - cos(pi / 24))).
 """
 
 from __future__ import annotations
@@ -113,6 +121,81 @@ def _obj_text(
         lines.append(f"f {ba}/{dummy}/{k} {bb}/{dummy}/{k} {tb}/{dummy}/{k}")
         lines.append(f"f {ba}/{dummy}/{k} {tb}/{dummy}/{k} {ta}/{dummy}/{k}")
     return "\n".join(lines) + "\n"
+
+
+def capsule_surface(
+    radius: float, length: float, *, sides: int = 24, rings: int = 6
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A closed triangle mesh of a capsule along z, centred at the origin.
+
+    ``length`` is the cylinder part (pole to pole ``length + 2 radius``), as Drake's
+    ``Capsule``. Returns ``(vertices (N, 3), normals (N, 3), triangles (M, 3))``: vertices on
+    the capsule's surface, unit outward normals of the true capsule at each vertex (smooth
+    shading), 0-based triangles wound counter-clockwise seen from outside. ``sides`` vertices
+    around, ``rings`` latitude steps per hemisphere between pole and equator.
+    """
+    if radius <= 0.0 or length < 0.0 or sides < 3 or rings < 1:
+        raise ValueError("capsule_surface: radius > 0, length >= 0, sides >= 3, rings >= 1")
+    half = 0.5 * length
+    # Latitude rings from the bottom equator's neighbour to the top's, poles apart.
+    lat = np.concatenate([
+        -0.5 * np.pi + 0.5 * np.pi * np.arange(1, rings + 1) / rings,  # bottom hemisphere
+        0.5 * np.pi * np.arange(0, rings) / rings,  # top hemisphere, equator first
+    ])
+    centre_z = np.concatenate([np.full(rings, -half), np.full(rings, half)])
+    theta = 2.0 * np.pi * np.arange(sides) / sides
+    normal_rings = np.stack(
+        [
+            np.cos(lat)[:, None] * np.cos(theta)[None, :],
+            np.cos(lat)[:, None] * np.sin(theta)[None, :],
+            np.repeat(np.sin(lat)[:, None], sides, axis=1),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
+    ring_centres = np.zeros((2 * rings * sides, 3))
+    ring_centres[:, 2] = np.repeat(centre_z, sides)
+    vertices = np.vstack([
+        [[0.0, 0.0, -half - radius]],
+        ring_centres + radius * normal_rings,
+        [[0.0, 0.0, half + radius]],
+    ])
+    normals = np.vstack([[[0.0, 0.0, -1.0]], normal_rings, [[0.0, 0.0, 1.0]]])
+    top = len(vertices) - 1
+    j = np.arange(sides)
+    k = (j + 1) % sides
+    triangles = [np.stack([np.zeros(sides, dtype=int), 1 + k, 1 + j], axis=1)]
+    for ring in range(2 * rings - 1):
+        a, b = 1 + ring * sides, 1 + (ring + 1) * sides
+        triangles.append(np.stack([a + j, a + k, b + k], axis=1))
+        triangles.append(np.stack([a + j, b + k, b + j], axis=1))
+    last = 1 + (2 * rings - 1) * sides
+    triangles.append(np.stack([last + j, last + k, np.full(sides, top)], axis=1))
+    return vertices, normals, np.vstack(triangles)
+
+
+def capsule_mesh(radius: float, length: float, *, sides: int = 24, rings: int = 6) -> Path:
+    """Write (or reuse) :func:`capsule_surface` as an OBJ with normals; return its path."""
+    key_data = repr([_FORMAT_VERSION, round(radius, 9), round(length, 9), sides, rings])
+    key = hashlib.sha256(key_data.encode()).hexdigest()[:16]
+    root = cache_dir() / "meshes"
+    root.mkdir(parents=True, exist_ok=True)
+    path = root / f"capsule-{key}.obj"
+    if path.is_file():
+        return path
+    vertices, normals, triangles = capsule_surface(radius, length, sides=sides, rings=rings)
+    lines = [f"# pushviz-drake capsule r {radius} l {length}, format {_FORMAT_VERSION}"]
+    lines += [f"v {x:.9f} {y:.9f} {z:.9f}" for x, y, z in vertices]
+    lines += [f"vn {x:.9f} {y:.9f} {z:.9f}" for x, y, z in normals]
+    lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in triangles + 1]
+    fd, staging = tempfile.mkstemp(prefix=".capsule-", suffix=".obj", dir=root)
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write("\n".join(lines) + "\n")
+        os.replace(staging, path)  # atomic: a parallel writer's file is identical
+    except BaseException:
+        Path(staging).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def _mtl_text(texture_name: str, side_rgb: tuple[float, float, float]) -> str:

@@ -4,7 +4,6 @@ contacts and joint positions checked from the plant."""
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import numpy as np
@@ -18,15 +17,6 @@ from pushviz_drake.scene.dual_arm import joint_limits, velocity_limits
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: The approach (home -> standoff -> contact height -> contact) is over within this time (s).
 APPROACH_TIME_LIMIT = 10.0
-
-_CACHE: dict = {}
-
-
-def _run(key, scenario):
-    if key not in _CACHE:
-        _CACHE[key] = run_scenario(scenario)
-    return _CACHE[key]
-
 
 def _paper(mode: str):
     scenario = load_scenario(EXAMPLES / "dual_arm_fig15.yaml")
@@ -54,30 +44,6 @@ def _assert_arms_clean(result):
     assert len(pushing) > 0 and result.times[pushing[0]] < APPROACH_TIME_LIMIT
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(400)
-def test_paper_experiment_parks_the_box_projected():
-    result = _run("paper_projected", _paper("projected"))
-    first = np.flatnonzero(result.column("active") > 0)[0]
-    # The paper's initial image state: rho_bar = 127 px, alpha_bar = -10 deg, phi_bar = 10 deg.
-    assert result.column("rho_bar")[first] == pytest.approx(127.0, abs=2.0)
-    assert np.degrees(result.column("alpha_bar")[first]) == pytest.approx(-10.0, abs=0.5)
-    assert np.degrees(result.column("phi_bar")[first]) == pytest.approx(10.0, abs=0.5)
-    _assert_parks(result)
-    _assert_arms_clean(result)
-
-
-@pytest.mark.slow
-@pytest.mark.timeout(1500)
-def test_paper_experiment_parks_the_box_rendered():
-    """Rendered images through the OpenCV extractor while the arms hide part of the box (about
-    6 minutes of wall time on 2 cores: 110 s simulated at 25 frames per second)."""
-    result = _run("paper_rendered", _paper("rendered"))
-    assert result.scenario.mode == "rendered"
-    _assert_parks(result)
-    _assert_arms_clean(result)
-
-
 #: More starts (initial pose, target pose) with their first image state for this camera
 #: (rho_bar px, alpha_bar deg, phi_bar deg). ``turn_left_45`` needs the box turned by 45 deg:
 #: the limit (43) lets it turn no tighter than the lever arm |r_L| = 0.29 m, so the start
@@ -93,47 +59,59 @@ STARTS = {
 }
 #: The first image's |phi_bar| of ``turn_left_45`` is at least this (deg).
 LARGE_PHI_DEG = 45.0
+#: The paper's initial image state (Sec. 6.3.2): rho_bar (px), alpha_bar, phi_bar (deg), and
+#: how closely the first image (rendered or projected) must give it.
+PAPER_STATE = (127.0, -10.0, 10.0)
+PAPER_STATE_TOLERANCE = (2.0, 0.5, 0.5)
 
 
-def _start(name):
-    initial, target = STARTS[name]
-    scenario = copy.deepcopy(_paper("projected"))
-    scenario.name = name
-    scenario.object.initial_pose = Pose2d(*initial)
-    scenario.object.target_pose = Pose2d(*target)
+def _start(name, mode):
+    scenario = _paper(mode)
+    if name != "paper":
+        initial, target = STARTS[name]
+        scenario.name = name
+        scenario.object.initial_pose = Pose2d(*initial)
+        scenario.object.target_pose = Pose2d(*target)
     return scenario
 
 
+def _first_state(result):
+    first = np.flatnonzero(result.column("active") > 0)[0]
+    return (
+        result.column("rho_bar")[first],
+        np.degrees(result.column("alpha_bar")[first]),
+        np.degrees(result.column("phi_bar")[first]),
+    )
+
+
+#: Each start in each mode. A rendered run takes about 4 to 5 minutes of CPU here (2600 to
+#: 2800 frames of 1024 x 768 at 25 Hz, rendered in software), a projected one about 40 s. The
+#: default suite runs the paper's experiment and three more starts, the large turn among them,
+#: rendered, and the fourth projected; the same starts in the other mode are ``long`` tests
+#: (``pytest -m long``): the default suite stays within its 20 minutes on 2 cores.
+DEFAULT_RUNS = {
+    ("paper", "rendered"), ("straight", "rendered"), ("turn_left_20", "rendered"),
+    ("turn_left_45", "rendered"), ("s_curve", "projected"),
+}
+RUNS = [
+    pytest.param(name, mode, marks=() if (name, mode) in DEFAULT_RUNS else pytest.mark.long,
+                 id=f"{name}-{mode}")
+    for name in ("paper", *sorted(STARTS)) for mode in ("rendered", "projected")
+]
+
+
 @pytest.mark.slow
-@pytest.mark.timeout(400)
-@pytest.mark.parametrize("name", sorted(STARTS))
-def test_more_starts_park_the_box_projected(name):
-    result = _run(name, _start(name))
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize(("name", "mode"), RUNS)
+def test_each_start_parks_the_box(name, mode):
+    """The paper's experiment and more starts; rendered, the OpenCV extractor works while the
+    arms hide part of the box."""
+    result = run_scenario(_start(name, mode))
+    assert result.scenario.mode == mode
+    if name == "paper":
+        np.testing.assert_allclose(_first_state(result), PAPER_STATE, atol=PAPER_STATE_TOLERANCE)
     if name == "turn_left_45":
-        first = np.flatnonzero(result.column("active") > 0)[0]
-        assert abs(np.degrees(result.column("phi_bar")[first])) >= LARGE_PHI_DEG
-    _assert_parks(result)
-    _assert_arms_clean(result)
-
-
-#: The starts also run rendered: each takes about 6 minutes of CPU (2800 frames of
-#: 1024 x 768 at 25 Hz, rendered in software). The default suite runs the large turn; the
-#: other three are ``long`` tests (``pytest -m long``): with them the suite took over 20
-#: minutes on 2 cores.
-RENDERED_STARTS = (
-    "turn_left_45",
-    *(pytest.param(name, marks=pytest.mark.long) for name in ("s_curve", "straight",
-                                                              "turn_left_20")),
-)
-
-
-@pytest.mark.slow
-@pytest.mark.timeout(1800)
-@pytest.mark.parametrize("name", RENDERED_STARTS)
-def test_more_starts_park_the_box_rendered(name):
-    scenario = _start(name)
-    scenario.mode = "rendered"
-    result = _run(f"{name}_rendered", scenario)
+        assert abs(_first_state(result)[2]) >= LARGE_PHI_DEG
     _assert_parks(result)
     _assert_arms_clean(result)
 
@@ -152,6 +130,6 @@ def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy(mode):
     scenario.name = "dual_arm_fig15_anisotropic"
     scenario.camera.fx, scenario.camera.fy = SECOND_CAMERA["fx"], SECOND_CAMERA["fy"]
     scenario.camera.cx, scenario.camera.cy = SECOND_CAMERA["cx"], SECOND_CAMERA["cy"]
-    result = _run(f"anisotropic_{mode}", scenario)
+    result = run_scenario(scenario)
     _assert_parks(result)
     _assert_arms_clean(result)
