@@ -109,7 +109,8 @@ def test_each_start_parks_the_box(name, mode):
     result = run_scenario(_start(name, mode))
     assert result.scenario.mode == mode
     if name == "paper":
-        np.testing.assert_allclose(_first_state(result), PAPER_STATE, atol=PAPER_STATE_TOLERANCE)
+        off = np.abs(np.subtract(_first_state(result), PAPER_STATE))
+        assert np.all(off <= PAPER_STATE_TOLERANCE), _first_state(result)
     if name == "turn_left_45":
         assert abs(_first_state(result)[2]) >= LARGE_PHI_DEG
     _assert_parks(result)
