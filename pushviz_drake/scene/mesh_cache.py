@@ -28,9 +28,10 @@ wants every face of a mesh to have texture coordinates once any face has them.
 Capsules (:func:`capsule_mesh`) have no material: the colour is the geometry's diffuse
 property. They stand in for ``Capsule`` as *visual* geometry only (collision keeps Drake's
 exact ``Capsule``): RenderEngineVtk tessellates a ``Capsule`` finely, and the dual arm's
-fourteen link capsules, which cover much of the head camera's view, made up about half of
-a rendered frame's cost. 24 sides and 6 rings per hemisphere keep the silhouette within
-0.9 % of the radius (r (1 - cos(pi / 24))).
+fourteen link capsules, which cover much of the head camera's view, took about a third of a
+1024 x 768 frame's CPU time (95-104 ms per frame, 67 ms without the links drawn; with these
+meshes 68-72 ms). 24 sides and 6 rings per hemisphere keep the silhouette within 0.9 % of
+the radius (r (1 - cos(pi / 24))).
 """
 
 from __future__ import annotations
@@ -137,7 +138,8 @@ def capsule_surface(
     if radius <= 0.0 or length < 0.0 or sides < 3 or rings < 1:
         raise ValueError("capsule_surface: radius > 0, length >= 0, sides >= 3, rings >= 1")
     half = 0.5 * length
-    # Latitude rings from the bottom equator's neighbour to the top's, poles apart.
+    # Latitudes of the vertex rings, bottom to top (each pole is one vertex): the bottom
+    # hemisphere's rings end at its equator (z = -half), the top one's start at z = +half.
     lat = np.concatenate([
         -0.5 * np.pi + 0.5 * np.pi * np.arange(1, rings + 1) / rings,  # bottom hemisphere
         0.5 * np.pi * np.arange(0, rings) / rings,  # top hemisphere, equator first
