@@ -40,6 +40,20 @@ def success_table(records: list[dict]) -> list[tuple[str, int, float, float, flo
     return rows
 
 
+def _log_axis(ax) -> None:
+    """A log x axis labelled in plain numbers at the powers of ten, and at 2 and 5 times them
+    when the axis spans less than two decades (Matplotlib's default labels every minor tick
+    of a short span, and the labels overlap)."""
+    from matplotlib import ticker  # noqa: PLC0415
+
+    ax.set_xscale("log")
+    low, high = ax.get_xlim()
+    subs = (1.0, 2.0, 5.0) if np.log10(high / low) < 2.0 else (1.0,)
+    ax.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=subs))
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:g}"))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+
+
 def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: float = 0.02,
                  yaw_tolerance_deg: float = 2.0) -> Path:
     """Write the summary figure of a batch to ``path`` (PNG)."""
@@ -81,7 +95,7 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     if len(errors):
         bins = np.logspace(np.log10(max(errors.min(), 1e-2)), np.log10(max(errors.max(), 1.0)), 25)
         ax.hist(errors, bins=bins, color="tab:blue")
-        ax.set_xscale("log")
+        _log_axis(ax)
     ax.axvline(100 * position_tolerance, color="k", ls="--", label="tolerance")
     ax.set_xlabel("final position error (cm)")
     ax.set_ylabel("scenarios")
@@ -92,7 +106,7 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     if len(yaw):
         bins = np.logspace(np.log10(max(yaw.min(), 1e-3)), np.log10(max(yaw.max(), 10.0)), 25)
         ax.hist(yaw, bins=bins, color="tab:orange")
-        ax.set_xscale("log")
+        _log_axis(ax)
     ax.axvline(yaw_tolerance_deg, color="k", ls="--", label="tolerance")
     ax.set_xlabel("final yaw error (deg)")
     ax.legend()
@@ -112,12 +126,21 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     prefix = os.path.commonprefix(names) if len(names) > 1 else ""
     prefix = prefix[: prefix.rfind("_") + 1]
     cells = outer[1].subgridspec(grid_rows, GRID_COLUMNS, wspace=0.05, hspace=0.3)
+    # One window for every cell: all paths and targets, with a margin (m).
+    points = [np.asarray(r["object_path"], dtype=float) for r in grid if r.get("object_path")]
+    points += [np.asarray([r["target"][:2]], dtype=float) for r in grid if r.get("target")]
+    if points:
+        everything = np.vstack(points)
+        low, high = everything.min(axis=0) - 0.1, everything.max(axis=0) + 0.1
+    else:
+        low, high = np.array([-1.0, -0.75]), np.array([1.0, 0.75])
+    arrow = 0.12 * float(np.max(high - low))
     for i, r in enumerate(grid):
         ax = fig.add_subplot(cells[i // GRID_COLUMNS, i % GRID_COLUMNS])
         ax.set_xticks([])
         ax.set_yticks([])
-        ax.set_xlim(-1.0, 1.0)
-        ax.set_ylim(-0.75, 0.75)
+        ax.set_xlim(low[0], high[0])
+        ax.set_ylim(low[1], high[1])
         ax.set_aspect("equal")
         colour = "tab:green" if r.get("success") else "tab:red"
         if r.get("object_path"):
@@ -127,8 +150,9 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
         if r.get("target"):
             tx, ty, tyaw = r["target"]
             ax.plot(tx, ty, "x", color="k", ms=5)
-            ax.arrow(tx, ty, 0.2 * math.cos(math.radians(tyaw)), 0.2 * math.sin(math.radians(tyaw)),
-                     width=0.01, color="k", length_includes_head=True)
+            ax.arrow(tx, ty, arrow * math.cos(math.radians(tyaw)),
+                     arrow * math.sin(math.radians(tyaw)), width=0.05 * arrow, color="k",
+                     length_includes_head=True)
         ax.set_title(r["name"][len(prefix) :] or r["name"], fontsize=6, color=colour)
     fig.savefig(path, dpi=90)
     plt.close(fig)
