@@ -124,6 +124,14 @@ def _obj_text(
     return "\n".join(lines) + "\n"
 
 
+def _meshes_dir_and_key(key_data: list) -> tuple[Path, str]:
+    """The meshes directory (created if missing) and the cache key of ``key_data``: the first
+    16 hex digits of the SHA-256 of its ``repr``."""
+    root = cache_dir() / "meshes"
+    root.mkdir(parents=True, exist_ok=True)
+    return root, hashlib.sha256(repr(key_data).encode()).hexdigest()[:16]
+
+
 def capsule_surface(
     radius: float, length: float, *, sides: int = 24, rings: int = 6
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -177,10 +185,9 @@ def capsule_surface(
 
 def capsule_mesh(radius: float, length: float, *, sides: int = 24, rings: int = 6) -> Path:
     """Write (or reuse) :func:`capsule_surface` as an OBJ with normals; return its path."""
-    key_data = repr([_FORMAT_VERSION, round(radius, 9), round(length, 9), sides, rings])
-    key = hashlib.sha256(key_data.encode()).hexdigest()[:16]
-    root = cache_dir() / "meshes"
-    root.mkdir(parents=True, exist_ok=True)
+    root, key = _meshes_dir_and_key(
+        [_FORMAT_VERSION, round(radius, 9), round(length, 9), sides, rings]
+    )
     path = root / f"capsule-{key}.obj"
     if path.is_file():
         return path
@@ -226,7 +233,7 @@ def textured_prism_mesh(
     vertices = np.asarray(vertices, dtype=float)
     if z_top <= z_bottom:
         raise ValueError("textured_prism_mesh: z_top must be above z_bottom")
-    key_data = repr(
+    root, key = _meshes_dir_and_key(
         [
             _FORMAT_VERSION,
             np.round(vertices, 9).tolist(),
@@ -237,9 +244,6 @@ def textured_prism_mesh(
             [round(c, 6) for c in side_rgb],
         ]
     )
-    key = hashlib.sha256(key_data.encode()).hexdigest()[:16]
-    root = cache_dir() / "meshes"
-    root.mkdir(parents=True, exist_ok=True)
     final = root / f"{name}-{key}"
     obj_path = final / f"{name}.obj"
     if obj_path.is_file():

@@ -11,18 +11,18 @@ from pushviz_drake.scene.mesh_cache import capsule_mesh, capsule_surface
 RADIUS, LENGTH = 0.07, 0.2025
 
 
-def _distance_to_axis_segment(points, length):
-    z = np.clip(points[:, 2], -0.5 * length, 0.5 * length)
-    return np.linalg.norm(points - np.stack([0 * z, 0 * z, z], axis=1), axis=1)
+def _nearest_axis_point(points):
+    """The point of the capsule's axis segment nearest to each of ``points`` (N, 3)."""
+    z = np.clip(points[:, 2], -0.5 * LENGTH, 0.5 * LENGTH)
+    return np.stack([0 * z, 0 * z, z], axis=1)
 
 
 def test_vertices_lie_on_the_capsule_and_normals_point_out_of_it():
     vertices, normals, _ = capsule_surface(RADIUS, LENGTH, sides=24, rings=6)
     assert len(vertices) == 2 + 2 * 6 * 24
-    np.testing.assert_allclose(_distance_to_axis_segment(vertices, LENGTH), RADIUS, atol=1e-12)
+    axis_point = _nearest_axis_point(vertices)
+    np.testing.assert_allclose(np.linalg.norm(vertices - axis_point, axis=1), RADIUS, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-12)
-    z = np.clip(vertices[:, 2], -0.5 * LENGTH, 0.5 * LENGTH)
-    axis_point = np.stack([0 * z, 0 * z, z], axis=1)
     np.testing.assert_allclose(axis_point + RADIUS * normals, vertices, atol=1e-12)
     assert vertices[:, 2].min() == pytest.approx(-0.5 * LENGTH - RADIUS)
     assert vertices[:, 2].max() == pytest.approx(0.5 * LENGTH + RADIUS)
@@ -40,10 +40,8 @@ def test_the_mesh_is_closed_and_wound_outward():
     p = vertices[triangles]
     face_normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     assert np.all(np.linalg.norm(face_normal, axis=1) > 0.0)  # no degenerate triangle
-    outward = p.mean(axis=1) - np.stack(
-        [0 * p[:, 0, 2], 0 * p[:, 0, 2], np.clip(p.mean(axis=1)[:, 2], -LENGTH / 2, LENGTH / 2)],
-        axis=1,
-    )
+    centres = p.mean(axis=1)
+    outward = centres - _nearest_axis_point(centres)
     assert np.all(np.sum(face_normal * outward, axis=1) > 0.0)
     # Divergence theorem: the enclosed volume approaches the capsule's from below.
     volume = np.sum(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2]))) / 6.0
