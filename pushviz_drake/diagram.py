@@ -360,12 +360,12 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
                 pusher_layouts=scene.pusher_layouts,
             )
         )
-        image = scene.camera.color_image_output_port()
+        frames = scene.camera.color_image_output_port()
         if scenario.faults.image_faults:
             image_faults = builder.AddSystem(_image_faults(scenario))
-            builder.Connect(image, image_faults.get_input_port())
-            image = image_faults.get_output_port()
-        builder.Connect(image, source.GetInputPort("color_image"))
+            builder.Connect(frames, image_faults.get_input_port())
+            frames = image_faults.get_output_port()
+        builder.Connect(frames, source.GetInputPort("color_image"))
     else:
         source = builder.AddSystem(
             ProjectedFeatureSource(

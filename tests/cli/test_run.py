@@ -26,9 +26,11 @@ def test_example_scenarios_load(path):
 
 
 @pytest.mark.timeout(300)
-def test_run_writes_json_and_plot(tmp_path):
+@pytest.mark.parametrize("mode", ["projected", "rendered"])
+def test_run_writes_json_and_plot(tmp_path, mode):
+    """Rendered, the figure also shows the target and first images (``pushviz demo``'s run)."""
     text = (EXAMPLES / "khepera_fig12.yaml").read_text()
-    text = text.replace("mode: rendered", "mode: projected")
+    text = text.replace("mode: rendered", f"mode: {mode}")
     text = re.sub(r"(?m)^duration: .*$", "duration: 3", text)
     scenario = tmp_path / "short.yaml"
     scenario.write_text(text)
