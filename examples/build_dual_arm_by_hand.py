@@ -24,9 +24,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.diagram import pinhole_camera, pushing_mu, target_features
+from pushviz_drake.diagram import pinhole_camera, target_features
 from pushviz_drake.evaluation.metrics import pose_errors
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.scenario import load_scenario, pushing_mu
 from pushviz_drake.scene.builder import add_push_scene, object_pose_2d, set_initial_state
 from pushviz_drake.scene.dual_arm import arm_kinematics_plant, contact_height
 from pushviz_drake.systems.arm import ARM_TELEMETRY, ArmPusherAdapter

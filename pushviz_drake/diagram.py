@@ -29,7 +29,7 @@ from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features
 from pushviz_drake.perception.features import ImageFeatures
-from pushviz_drake.scenario import Scenario, ScenarioError
+from pushviz_drake.scenario import Scenario, ScenarioError, pushing_mu
 from pushviz_drake.scene.builder import PushScene, add_push_scene, render_image, set_initial_state
 from pushviz_drake.scene.camera import camera_pose, intrinsics
 from pushviz_drake.systems.controller import (
@@ -144,18 +144,6 @@ def target_features(
             "markers in view?)"
         )
     return features, image
-
-
-def pushing_mu(scenario: Scenario) -> float:
-    """The mu of the pushing region (59): the object-pusher friction cone less the margin."""
-    cone = math.atan(scenario.object.friction_pusher)
-    margin = math.radians(scenario.controller.friction_margin_deg)
-    if cone - margin <= math.radians(1.0):
-        raise ValueError(
-            "controller.friction_margin_deg: leaves less than 1 deg of the friction cone "
-            f"(atan(mu) = {math.degrees(cone):.1f} deg)"
-        )
-    return math.tan(cone - margin)
 
 
 @dataclass

@@ -208,6 +208,10 @@ class ControllerConfig:
     lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
+    #: What drives the legs: "paper" (one leg, the motion direction and pushing points of
+    #: Secs. 4-5 chosen once from the first image and re-chosen only after a stall: the
+    #: paper's own behaviour).
+    planner: str = "paper"
     #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),
     #: (46) for the scenario's camera and task before simulating (see
     #: :mod:`pushviz_drake.evaluation.gain_check`) and warns about each failing one; true makes
@@ -305,6 +309,7 @@ class Scenario:
 ROBOTS = ("khepera", "dual_arm")
 MODES = ("rendered", "projected", "kinematic")
 SHAPES = ("box", "polygon")
+PLANNERS = ("paper",)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -541,6 +546,8 @@ def validate_scenario(s: Scenario) -> None:
     _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
     _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
+    _require(k.planner in PLANNERS, "controller.planner",
+             f"must be one of {', '.join(PLANNERS)}")
     _require(k.directions in DIRECTION_MODES, "controller.directions",
              f"must be one of {', '.join(DIRECTION_MODES)}")
     _require(s.duration > 0, "duration", "must be positive")
@@ -569,3 +576,15 @@ def replace(s: Scenario, **changes) -> Scenario:
     import copy
 
     return dataclasses.replace(copy.deepcopy(s), **changes)
+
+
+def pushing_mu(scenario: Scenario) -> float:
+    """The mu of the pushing region (59): the object-pusher friction cone less the margin."""
+    cone = math.atan(scenario.object.friction_pusher)
+    margin = math.radians(scenario.controller.friction_margin_deg)
+    if cone - margin <= math.radians(1.0):
+        raise ValueError(
+            "controller.friction_margin_deg: leaves less than 1 deg of the friction cone "
+            f"(atan(mu) = {math.degrees(cone):.1f} deg)"
+        )
+    return math.tan(cone - margin)
