@@ -21,10 +21,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from pushviz_drake.controller import target_features
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.diagram import target_features
 from pushviz_drake.evaluation.metrics import pose_errors
-from pushviz_drake.scenario import load_scenario, pushing_mu
+from pushviz_drake.scenario import pushing_mu
+from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.scene.builder import add_push_scene, object_pose_2d, set_initial_state
 from pushviz_drake.systems.controller import (
     CONTROLLER_TELEMETRY,

@@ -23,11 +23,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from pushviz_drake.controller import target_features
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.diagram import pinhole_camera, target_features
 from pushviz_drake.evaluation.metrics import pose_errors
-from pushviz_drake.scenario import load_scenario, pushing_mu
+from pushviz_drake.scenario import pushing_mu
+from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.scene.builder import add_push_scene, object_pose_2d, set_initial_state
+from pushviz_drake.scene.camera import pinhole_camera
 from pushviz_drake.scene.dual_arm import arm_kinematics_plant, contact_height
 from pushviz_drake.systems.arm import ARM_TELEMETRY, ArmPusherAdapter
 from pushviz_drake.systems.arm_ik import ArmDifferentialIK

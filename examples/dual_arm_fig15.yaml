@@ -45,4 +45,4 @@ controller:
   max_reselections: 0
 duration: 260
 # The arms were tuned at 5 ms plant steps (stiff PD joints, compliant finger tips).
-time_step: 0.005
+plant: {time_step: 0.005}

@@ -439,7 +439,8 @@ def _cmd_run(args) -> int:
     """
     import json  # noqa: PLC0415
 
-    from pushviz_drake.scenario import ScenarioError, load_scenario  # noqa: PLC0415
+    from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
+    from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
 
     try:
         scenario = load_scenario(args.scenario)
@@ -448,8 +449,9 @@ def _cmd_run(args) -> int:
         return _error(str(e))
     if scenario.mode == "kinematic" and (args.meshcat or args.html):
         return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
-    from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
     from pushviz_drake.evaluation.gain_check import check_scenario_gains  # noqa: PLC0415
+    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
+    from pushviz_drake.run import run_scenario  # noqa: PLC0415
 
     gain_check = check_scenario_gains(scenario)
     if not gain_check.ok and (getattr(args, "strict_gains", False)
@@ -491,7 +493,7 @@ def _cmd_run(args) -> int:
             if args.html:
                 write_replay_html(meshcat, outputs.temp("--html"))
         if args.plot:
-            from pushviz_drake.diagram import initial_image  # noqa: PLC0415
+            from pushviz_drake.station import initial_image  # noqa: PLC0415
             from pushviz_drake.viz.plots import plot_run  # noqa: PLC0415
 
             plot_run(result, outputs.temp("--plot"), footprint=result.footprint,

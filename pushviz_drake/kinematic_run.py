@@ -34,19 +34,20 @@ def _compose(pose, point) -> np.ndarray:
 
 
 def run_kinematic(scenario: Scenario, *, before_simulation=None):
-    """Simulate ``scenario`` in kinematic mode; returns a :class:`~pushviz_drake.diagram.RunResult`
+    """Simulate ``scenario`` in kinematic mode; returns a :class:`~pushviz_drake.result.RunResult`
     with the same metrics as the physical modes. ``before_simulation``: as for
-    :func:`~pushviz_drake.diagram.run_scenario`."""
-    from pushviz_drake.diagram import (  # noqa: PLC0415
-        RunResult,
-        check_layout,
-        pinhole_camera,
-        selection_settings,
-    )
+    :func:`~pushviz_drake.run.run_scenario`."""
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
     from pushviz_drake.perception.projected import projected_features  # noqa: PLC0415
+    from pushviz_drake.result import RunResult  # noqa: PLC0415
+    from pushviz_drake.robots import robot_kind  # noqa: PLC0415
+    from pushviz_drake.scene.camera import pinhole_camera  # noqa: PLC0415
     from pushviz_drake.scene.object_model import footprint_vertices, object_layout  # noqa: PLC0415
-    from pushviz_drake.systems.controller import CONTROLLER_TELEMETRY  # noqa: PLC0415
+    from pushviz_drake.station import check_layout  # noqa: PLC0415
+    from pushviz_drake.systems.controller import (
+        CONTROLLER_TELEMETRY,  # noqa: PLC0415
+        SelectorParams,  # noqa: PLC0415
+    )
     from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY  # noqa: PLC0415
 
     wall_start = time.perf_counter()
@@ -64,7 +65,9 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
             footprint=footprint,
         )
 
-    settings = selection_settings(scenario)
+    settings = SelectorParams.from_scenario(
+        scenario, pusher_radius=robot_kind(scenario).pusher_radius(scenario)
+    ).select_task_settings()
     gains = settings["gains"]
     selection = select_task(
         features(start).object_homography, features(target).object_homography, footprint,
@@ -136,6 +139,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         pusher_poses=pusher_poses,
         controller=controller,
         adapter=adapter,
+        adapter_columns=KHEPERA_TELEMETRY,
         sim_time=float(run.times[-1]),
         wall_time=time.perf_counter() - wall_start,
         frames=n,

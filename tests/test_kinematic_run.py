@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: The reference point's path may exceed the shortest forward-only path by this factor.

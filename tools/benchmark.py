@@ -38,7 +38,8 @@ SCENARIO = ROOT / "examples" / "khepera_fig12.yaml"
 
 
 def _frames(width: int, height: int, count: int):
-    from pushviz_drake.scenario import Pose2d, load_scenario
+    from pushviz_drake.scenario import Pose2d
+    from pushviz_drake.scenario_io import load_scenario
     from pushviz_drake.scene.builder import render_image
 
     scenario = load_scenario(SCENARIO)
@@ -68,10 +69,15 @@ def frame_timings(width: int, height: int, count: int) -> dict:
 
     from pushviz_drake.core.approach import Phase
     from pushviz_drake.core.selection import select_task
-    from pushviz_drake.diagram import controller_side, selection_settings
     from pushviz_drake.perception.extract import MarkerDetector, extract_features
+    from pushviz_drake.robots import robot_kind
     from pushviz_drake.scene.builder import add_push_scene
-    from pushviz_drake.systems.controller import SelectionStatus
+    from pushviz_drake.systems.controller import (
+        SelectionStatus,
+        SelectorParams,
+        ServoParams,
+        VisualServoController,
+    )
 
     scenario, images, target_image = _frames(width, height, count)
     scene = add_push_scene(DiagramBuilder(), scenario, camera=False)
@@ -85,10 +91,15 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     first = extract_features(images[0], detector=detector, **layouts)
     selection = select_task(
         first.object_homography, target.object_homography, scene.footprint,
-        **selection_settings(scenario),
+        **SelectorParams.from_scenario(
+            scenario, pusher_radius=robot_kind(scenario).pusher_radius(scenario)
+        ).select_task_settings(),
     )
     status = SelectionStatus(selection=selection, message="selected", count=1)
-    _, controller, adapter = controller_side(scenario, target=target, footprint=scene.footprint)
+    controller = VisualServoController(
+        params=ServoParams.from_scenario(scenario), target_features=target
+    )
+    adapter = robot_kind(scenario).make_adapter(scenario, footprint=scene.footprint)
     c_ctx, a_ctx = controller.CreateDefaultContext(), adapter.CreateDefaultContext()
     controller.GetInputPort("selection").FixValue(c_ctx, status)
     adapter.GetInputPort("selection").FixValue(a_ctx, status)
@@ -124,8 +135,8 @@ def frame_timings(width: int, height: int, count: int) -> dict:
 
 _RUN_CHILD = """
 import json, resource, statistics, sys
-from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario_io import load_scenario
 s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]
 walls = []
 for _ in range(int(sys.argv[3])):

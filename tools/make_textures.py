@@ -14,7 +14,8 @@ import argparse
 import shutil
 from pathlib import Path
 
-from pushviz_drake.scenario import Scenario, load_scenario
+from pushviz_drake.scenario import Scenario
+from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.scene.object_model import object_mesh_path
 from pushviz_drake.scene.pusher import pusher_plate_mesh_path
 

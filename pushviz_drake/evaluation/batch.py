@@ -50,7 +50,8 @@ def scenario_hash(scenario: Scenario) -> str:
 def run_job(scenario: Scenario) -> dict:
     """Run one scenario and return its result record. Never raises for a scenario problem:
     a scenario the system cannot run gives a failed record with its one-line ``error``."""
-    from pushviz_drake.diagram import TargetImageError, run_scenario  # noqa: PLC0415
+    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
+    from pushviz_drake.run import run_scenario  # noqa: PLC0415
 
     start = time.perf_counter()
     o = scenario.object

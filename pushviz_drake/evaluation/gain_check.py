@@ -84,7 +84,7 @@ def push_radius(footprint: np.ndarray) -> float:
 
 def check_scenario_gains(scenario: Scenario) -> GainCheck:
     """Evaluate (9)-(11), (26), (29), (45), (46) for ``scenario`` (see the module docstring)."""
-    from pushviz_drake.diagram import pinhole_camera  # noqa: PLC0415
+    from pushviz_drake.scene.camera import pinhole_camera  # noqa: PLC0415
     from pushviz_drake.scene.object_model import footprint_vertices  # noqa: PLC0415
 
     o, k = scenario.object, scenario.controller

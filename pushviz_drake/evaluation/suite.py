@@ -33,14 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pushviz_drake.scenario import (
-    Pose2d,
-    Scenario,
-    ScenarioError,
-    load_scenario,
-    load_typed_file,
-    validate_scenario,
-)
+from pushviz_drake.scenario import Pose2d, Scenario, ScenarioError
+from pushviz_drake.scenario_io import load_scenario, load_typed_file, validate_scenario
 
 
 @dataclass
@@ -112,8 +106,8 @@ def _wrap_deg(angle: float) -> float:
 
 def generate(config: GeneratorConfig, *, root: Path, suite_name: str) -> list[Scenario]:
     """``config.count`` scenarios drawn from ``config`` (see the module docstring)."""
-    from pushviz_drake.diagram import check_layout  # noqa: PLC0415
     from pushviz_drake.scene.object_model import footprint_vertices  # noqa: PLC0415
+    from pushviz_drake.station import check_layout  # noqa: PLC0415
 
     if not config.base:
         raise ScenarioError("generator.base: names the scenario the drawn ones start from")

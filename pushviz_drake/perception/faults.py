@@ -42,6 +42,12 @@ class Occluder:
     speed_px_s: float = 0.0
     start_time: float = 0.0
 
+    @classmethod
+    def from_faults(cls, faults) -> Occluder:
+        """The occluder of a scenario's ``faults`` section (``FaultConfig``)."""
+        return cls(width_px=faults.occluder_width_px, start_px=faults.occluder_start_px,
+                   speed_px_s=faults.occluder_speed_px_s, start_time=faults.occluder_start_time)
+
     @property
     def enabled(self) -> bool:
         return self.width_px > 0.0

@@ -141,3 +141,20 @@ def add_camera(builder, scene_graph, camera_config: CameraConfig):
     sensor.set_name("camera")
     builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
     return sensor
+
+
+def pinhole_camera(scenario):
+    """The scenario's camera as a pure-NumPy pinhole (station side: the projected camera,
+    layout checks and evaluation; never the controller)."""
+    from pushviz_drake.core.camera_model import PinholeCamera  # noqa: PLC0415
+
+    fx, fy, cx, cy = intrinsics(scenario.camera)
+    return PinholeCamera(
+        width=scenario.camera.width,
+        height=scenario.camera.height,
+        fx=fx,
+        fy=fy,
+        cx=cx,
+        cy=cy,
+        X_WC=camera_pose(scenario.camera).GetAsMatrix4(),
+    )

@@ -1,13 +1,18 @@
-"""Contact modelling: plant configuration, hydroelastic properties and friction.
+"""Contact modelling: hydroelastic properties and friction (the plant's own settings are the
+Scenario's ``plant`` field).
 
 Contact model
 -------------
 Hydroelastic contact. The pushed object is a *compliant* hydroelastic body; the table and the
 pushers (Khepera bodies, arm tool tips) are *rigid* hydroelastic bodies: object-table and
 object-pusher contact are both compliant-rigid, and pusher-pusher contact (rigid-rigid) falls
-back to point contact (:data:`CONTACT_MODEL`). The pushers float :data:`PUSHER_CLEARANCE` above
-the table, so they never touch it (their weight is carried by their planar joints);
-pusher-table collisions are filtered out altogether (:func:`exclude_collisions`).
+back to point contact (the contact model ``hydroelastic_with_fallback``, the default of the
+Scenario's ``plant`` field, rather than strict ``hydroelastic``, so that a geometry added
+later without hydroelastic properties falls back to point contact instead of throwing
+mid-simulation; every geometry in this scene has hydroelastic properties). The pushers float
+:data:`PUSHER_CLEARANCE` above the table, so they never touch it (their weight is carried by
+their planar joints); pusher-table collisions are filtered out altogether
+(:func:`exclude_collisions`).
 
 Parameters (see :data:`OBJECT_HYDROELASTIC_MODULUS` and friends):
 
@@ -36,7 +41,8 @@ solvers use only the dynamic one).
 
 Discrete solver
 ---------------
-``DiscreteContactApproximation.kLagged`` with the scenario's time step (10 ms by default): a
+``DiscreteContactApproximation.kLagged`` with the scenario's time step (10 ms by default; both
+are the Scenario's ``plant`` field, a ``MultibodyPlantConfig``): a
 convex SAP-family approximation with Hunt-Crossley dissipation that treats the stiff compliant
 contacts and the implicit PD drive servos implicitly, so nothing goes unstable at 10 ms.
 Measured on the 3 s straight two-robot push of ``tests/scene/test_push_physics.py`` (2-core
@@ -54,13 +60,6 @@ test start parks with them. Quasi-static pushing at <= 10 cm/s needs no finer st
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-#: Plant discrete contact approximation (see the module docstring).
-DISCRETE_CONTACT_APPROXIMATION = "lagged"
-#: Contact model. ``hydroelastic_with_fallback`` instead of strict ``hydroelastic`` so that a
-#: geometry added later without hydroelastic properties falls back to point contact rather than
-#: throwing mid-simulation; every geometry in this scene has hydroelastic properties.
-CONTACT_MODEL = "hydroelastic_with_fallback"
 
 #: Hydroelastic modulus (Pa) of the pushed object.
 OBJECT_HYDROELASTIC_MODULUS = 1.0e6
@@ -121,18 +120,6 @@ def coulomb_friction(mu: float):
     from pydrake.multibody.plant import CoulombFriction  # noqa: PLC0415
 
     return CoulombFriction(static_friction=mu, dynamic_friction=mu)
-
-
-def plant_config(*, time_step: float):
-    """The ``MultibodyPlantConfig`` of the push scene (see the module docstring)."""
-    from pydrake.multibody.plant import MultibodyPlantConfig  # noqa: PLC0415
-
-    return MultibodyPlantConfig(
-        time_step=time_step,
-        contact_model=CONTACT_MODEL,
-        discrete_contact_approximation=DISCRETE_CONTACT_APPROXIMATION,
-        contact_surface_representation="polygon",
-    )
 
 
 def _compliant_properties(*, modulus: float, resolution_hint: float, mu: float):

@@ -28,13 +28,14 @@ limits form a box in world axes, not a disc in the robot's axes: a modelling sim
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from pushviz_drake.perception.markers import MarkerLayout, pusher_marker_layout
-from pushviz_drake.scenario import PusherConfig
+from pushviz_drake.scenario import Pose2d, PusherConfig
 
 #: Side names, index 0 = left, 1 = right (as in ``perception.markers.PUSHER_MARKER_IDS``).
 PUSHER_SIDES = ("left", "right")
@@ -214,3 +215,11 @@ def add_pusher(plant, config: PusherConfig, index: int, *, friction: float) -> P
         layout=pusher_marker_layout(index, r),
         mesh_path=mesh_path,
     )
+
+
+def set_pusher_pose(plant, plant_context, *, side: str, pose: Pose2d) -> None:
+    """Set pusher ``side`` ("left"/"right") to ``pose``, at rest."""
+    instance = plant.GetModelInstanceByName(f"pusher_{side}")
+    x, y, yaw = float(pose.x), float(pose.y), math.radians(float(pose.yaw_deg))
+    plant.SetPositions(plant_context, instance, [x, y, yaw])
+    plant.SetVelocities(plant_context, instance, np.zeros(3))

@@ -18,6 +18,7 @@ from pushviz_drake.core.push_points import ContourError
 from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.scenario import pushing_mu
 from pushviz_drake.systems.memo import declare_memo, memoized
 
 
@@ -29,6 +30,76 @@ class SelectionStatus(SharedValue):
     message: str = "waiting for a valid first image"
     #: Number of selections made so far (1 after the first; each re-selection adds one).
     count: int = 0
+
+
+
+@dataclass(frozen=True)
+class SelectorParams:
+    """Settings of the :class:`DirectionAndPointSelector` (and of ``select_task``)."""
+
+    #: Camera frame period (s).
+    period: float
+    #: k_rho, k_alpha, k_phi of (24)-(25), for the choice of (53).
+    gains: Gains
+    #: mu of the pushing region (59) (the friction cone less the margin).
+    mu: float
+    #: Delta gamma of (60)-(61) and the margin inside the limits (42) (rad).
+    delta_gamma: float
+    margin: float
+    #: ``controller.directions``: how the motion direction is chosen.
+    directions: str
+    #: Radius (m) of the pushers' round contact part.
+    pusher_radius: float
+
+    @classmethod
+    def from_scenario(cls, scenario, *, pusher_radius: float) -> SelectorParams:
+        """From the scenario's camera rate and controller settings; ``pusher_radius`` from
+        its robot kind."""
+        k = scenario.controller
+        return cls(
+            period=1.0 / scenario.camera.rate_hz,
+            gains=Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi),
+            mu=pushing_mu(scenario),
+            delta_gamma=math.radians(k.delta_gamma_deg),
+            margin=math.radians(k.direction_margin_deg),
+            directions=k.directions,
+            pusher_radius=float(pusher_radius),
+        )
+
+    def select_task_settings(self) -> dict:
+        """The keyword arguments of :func:`~pushviz_drake.core.selection.select_task`."""
+        return dict(gains=self.gains, mu=self.mu, delta_gamma=self.delta_gamma,
+                    margin=self.margin, directions=self.directions,
+                    pusher_radius=self.pusher_radius)
+
+
+@dataclass(frozen=True)
+class ServoParams:
+    """Settings of the :class:`VisualServoController` (units as its docstring says)."""
+
+    period: float
+    gains: Gains
+    #: m/s per px/s, and the pushers' speed cap (m/s).
+    speed_scale: float
+    max_speed: float
+    #: Convergence: rho_bar below rho_tolerance (px) and |phi_bar| below phi_tolerance (rad).
+    rho_tolerance: float
+    phi_tolerance: float
+    #: Inside this image distance (px) the servo steers phi_bar directly (0: off).
+    terminal_radius: float
+
+    @classmethod
+    def from_scenario(cls, scenario) -> ServoParams:
+        k = scenario.controller
+        return cls(
+            period=1.0 / scenario.camera.rate_hz,
+            gains=Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi),
+            speed_scale=float(k.speed_scale),
+            max_speed=float(k.max_speed),
+            rho_tolerance=float(k.rho_tolerance_px),
+            phi_tolerance=math.radians(k.phi_tolerance_deg),
+            terminal_radius=float(k.terminal_radius_px),
+        )
 
 
 class DirectionAndPointSelector(LeafSystem):
@@ -55,36 +126,21 @@ class DirectionAndPointSelector(LeafSystem):
     """
 
     def __init__(
-        self,
-        *,
-        period: float,
-        target_features: ImageFeatures,
-        footprint: np.ndarray,
-        gains: Gains,
-        mu: float,
-        delta_gamma: float,
-        margin: float,
-        directions: str = "optimal",
-        pusher_radius: float = 0.0,
+        self, *, params: SelectorParams, target_features: ImageFeatures, footprint: np.ndarray
     ):
         super().__init__()
         if not target_features.valid:
             raise ValueError("the target image has no detectable object")
         self._target = target_features
         self._footprint = np.asarray(footprint, dtype=float)
-        self._gains = gains
-        self._mu = float(mu)
-        self._delta_gamma = float(delta_gamma)
-        self._margin = float(margin)
-        self._directions = directions
-        self._pusher_radius = float(pusher_radius)
+        self._settings = params.select_task_settings()
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
         self._reselect = self.DeclareVectorInputPort(name="reselect", size=1)
         self._state = self.DeclareAbstractState(AbstractValue.Make(SelectionStatus()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=period, offset_sec=0.0, update=self._update
+            period_sec=params.period, offset_sec=0.0, update=self._update
         )
         self.DeclareStateOutputPort(name="selection", state_index=self._state)
 
@@ -103,12 +159,7 @@ class DirectionAndPointSelector(LeafSystem):
                 features.object_homography,
                 self._target.object_homography,
                 self._footprint,
-                gains=self._gains,
-                mu=self._mu,
-                delta_gamma=self._delta_gamma,
-                margin=self._margin,
-                directions=self._directions,
-                pusher_radius=self._pusher_radius,
+                **self._settings,
             )
             message = "selected" if status.count == 0 else f"re-selected ({status.count})"
             status = SelectionStatus(selection=selection, message=message, count=status.count + 1)
@@ -178,26 +229,16 @@ class VisualServoController(LeafSystem):
     |phi_bar| < ``phi_tolerance`` (rad).
     """
 
-    def __init__(
-        self,
-        *,
-        period: float,
-        target_features: ImageFeatures,
-        gains: Gains,
-        speed_scale: float,
-        max_speed: float,
-        rho_tolerance: float,
-        phi_tolerance: float,
-        terminal_radius: float = 0.0,
-    ):
+    def __init__(self, *, params: ServoParams, target_features: ImageFeatures):
         super().__init__()
         self._target = target_features
-        self._terminal_radius = float(terminal_radius)
-        self._gains = gains
-        self._speed_scale = float(speed_scale)
-        self._max_speed_px = float(max_speed) / self._speed_scale
-        self._rho_tolerance = float(rho_tolerance)
-        self._phi_tolerance = float(phi_tolerance)
+        self._terminal_radius = params.terminal_radius
+        self._gains = params.gains
+        self._speed_scale = params.speed_scale
+        self._max_speed_px = params.max_speed / self._speed_scale
+        self._rho_tolerance = params.rho_tolerance
+        self._phi_tolerance = params.phi_tolerance
+        period = params.period
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )

@@ -1,20 +1,23 @@
-"""Feature sources: the camera feature extractor (rendered mode) and the exact projection
-(projected mode). Both hold the latest ``ImageFeatures`` as abstract state, refreshed once per
-camera frame, so everything downstream sees a zero-order hold at the camera rate."""
+"""The controller's feature sources. Rendered mode: :class:`CameraFeatureExtractor` finds the
+markers in the station's images. Projected mode: :class:`MarkerCornerReader` turns the
+station's exact marker corners (``systems.projected_camera``) into features with the same
+code. The images and corners are refreshed once per camera frame, so everything downstream
+sees a zero-order hold at the camera rate."""
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
-from pushviz_drake.core.camera_model import PinholeCamera
-from pushviz_drake.perception.extract import MarkerDetector, extract_features
+from pushviz_drake.perception.extract import (
+    MarkerDetector,
+    extract_features,
+    features_from_corners,
+)
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.perception.markers import MarkerLayout
-from pushviz_drake.perception.projected import projected_features
 
 
 class CameraFeatureExtractor(LeafSystem):
@@ -74,65 +77,44 @@ class CameraFeatureExtractor(LeafSystem):
         state.get_mutable_abstract_state(int(self._state)).set_value(self.extract(image.data))
 
 
-class ProjectedFeatureSource(LeafSystem):
-    """Body poses -> the features an ideal camera would give (projected mode; plant side).
+class MarkerCornerReader(LeafSystem):
+    """Marker corners -> object and pusher features (projected mode; controller).
 
     .. pydrake_system::
 
-        name: ProjectedFeatureSource
+        name: MarkerCornerReader
         input_ports:
-        - body_poses
+        - marker_corners
         output_ports:
         - features
 
-    - ``body_poses``: the plant's ``body_poses`` output (ground truth: this system stands in
-      for the camera and sits on the plant's side of the uncalibrated boundary).
-    - ``features``: ``ImageFeatures`` computed by the same ``features_from_corners`` as the
-      extractor, from the exact pinhole projection of every marker corner.
+    - ``marker_corners``: marker id -> (4, 2) pixel corners, as the detector gives them.
+    - ``features``: ``ImageFeatures`` by the same ``features_from_corners`` as the
+      extractor's, with the object's and pushers' own marker layouts (no camera model).
     """
 
     def __init__(
         self,
         *,
-        period: float,
-        camera: PinholeCamera,
-        object_body_index,
-        pusher_body_indices: tuple,
-        object_height: float,
-        pusher_height: float,
         object_layout: MarkerLayout,
         footprint: np.ndarray,
         pusher_layouts: tuple[MarkerLayout, ...],
     ):
         super().__init__()
-        self._camera = camera
-        self._object_index = int(object_body_index)
-        self._pusher_indices = tuple(int(i) for i in pusher_body_indices)
-        self._object_height = float(object_height)
-        self._pusher_height = float(pusher_height)
-        self._object_layout = object_layout
-        self._footprint = np.asarray(footprint, dtype=float)
-        self._pusher_layouts = tuple(pusher_layouts)
-        self._poses = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=AbstractValue.Make([RigidTransform()])
+        self._layouts = dict(
+            object_layout=object_layout,
+            footprint=np.asarray(footprint, dtype=float),
+            pusher_layouts=tuple(pusher_layouts),
         )
-        self._state = self.DeclareAbstractState(AbstractValue.Make(ImageFeatures()))
-        self.DeclareInitializationUnrestrictedUpdateEvent(update=self._update)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=period, offset_sec=period, update=self._update
+        self._corners = self.DeclareAbstractInputPort(
+            name="marker_corners", model_value=AbstractValue.Make({})
         )
-        self.DeclareStateOutputPort(name="features", state_index=self._state)
+        self.DeclareAbstractOutputPort(
+            name="features",
+            alloc=lambda: AbstractValue.Make(ImageFeatures()),
+            calc=self._calc,
+            prerequisites_of_calc={self._corners.ticket()},
+        )
 
-    def _update(self, context, state):
-        poses = self._poses.Eval(context)
-        features = projected_features(
-            self._camera,
-            object_pose_W=poses[self._object_index].GetAsMatrix4(),
-            object_height=self._object_height,
-            object_layout=self._object_layout,
-            footprint=self._footprint,
-            pusher_poses=[poses[i].GetAsMatrix4() for i in self._pusher_indices],
-            pusher_height=self._pusher_height,
-            pusher_layouts=self._pusher_layouts,
-        )
-        state.get_mutable_abstract_state(int(self._state)).set_value(features)
+    def _calc(self, context, output):
+        output.set_value(features_from_corners(self._corners.Eval(context), **self._layouts))

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
-
-from pushviz_drake.scene.builder import planar_pose
 
 #: Layout of the probe's output.
 GROUND_TRUTH = (
@@ -20,6 +20,21 @@ GROUND_TRUTH = (
     "p1_y",
     "p1_yaw",
 )
+
+
+
+def _wrap(angle: float) -> float:
+    """Wrap to (-pi, pi]."""
+    a = math.remainder(angle, 2.0 * math.pi)
+    return math.pi if a == -math.pi else a
+
+
+def planar_pose(X) -> tuple[float, float, float]:
+    """(x, y, yaw) of a pydrake RigidTransform (yaw about +z, wrapped to (-pi, pi])."""
+    R = X.rotation().matrix()
+    return float(X.translation()[0]), float(X.translation()[1]), _wrap(
+        math.atan2(R[1, 0], R[0, 0])
+    )
 
 
 class GroundTruthProbe(LeafSystem):

@@ -13,7 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-PUSHER_COLOURS = ("tab:red", "tab:blue")
+from pushviz_drake.robots import robot_kind  # noqa: E402
+from pushviz_drake.viz.command_plots import PUSHER_COLOURS  # noqa: E402
 
 
 def _footprint_at(footprint: np.ndarray, pose) -> np.ndarray:
@@ -98,27 +99,7 @@ def plot_run(result, path: str | Path, *, footprint: np.ndarray, initial_image=N
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [ln.get_label() for ln in lines], loc="upper right", fontsize=8)
 
-    if s.robots == "dual_arm":
-        _plot_tip_velocities(fig, grid, result)
-        return _save(fig, s, path)
-
-    ax = fig.add_subplot(grid[2, 0])
-    for i in range(result.pusher_poses.shape[1]):
-        ax.plot(t, 100 * result.column(f"v_{i}"), color=PUSHER_COLOURS[i], label=f"v pusher {i}")
-    ax.axhline(100 * s.controller.max_speed, color="gray", ls="--", lw=0.8, label="cap")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("v (cm/s)")
-    ax.legend(fontsize=8)
-    ax.set_title("pusher linear speeds (62)-(63)")
-
-    ax = fig.add_subplot(grid[2, 1])
-    for i in range(result.pusher_poses.shape[1]):
-        ax.plot(t, result.column(f"omega_{i}"), color=PUSHER_COLOURS[i], label=f"omega pusher {i}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(r"$\omega$ (rad/s)")
-    ax.legend(fontsize=8)
-    ax.set_title("pusher angular speeds (64)")
-
+    robot_kind(s).plot_commands(fig, grid, result)
     return _save(fig, s, path)
 
 
@@ -128,17 +109,3 @@ def _save(fig, s, path: Path) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
-
-
-def _plot_tip_velocities(fig, grid, result) -> None:
-    """The dual arm's bottom row, as the first row of the paper's Fig. 16: each finger tip's
-    final velocity (66)/(67), x component red and y component blue, in its tool frame."""
-    t = result.times
-    for i, (side, eq) in enumerate((("left", "(66)"), ("right", "(67)"))):
-        ax = fig.add_subplot(grid[2, i])
-        ax.plot(t, 100 * result.column(f"vx_{i}"), color="tab:red", label=r"$v_x$")
-        ax.plot(t, 100 * result.column(f"vy_{i}"), color="tab:blue", label=r"$v_y$")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("tip velocity (cm/s)")
-        ax.legend(fontsize=8)
-        ax.set_title(f"{side} tool tip {eq}, tool frame")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pushviz_drake.cli import main
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 JSON_KEYS = {

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from pushviz_drake.evaluation.gain_check import CHECKED, check_scenario_gains, push_radius
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PAPER_EXAMPLES = ("khepera_fig12", "khepera_fig13", "khepera_fig14")

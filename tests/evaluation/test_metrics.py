@@ -83,9 +83,9 @@ def test_the_dubins_ratio_is_left_out_after_a_reselection():
     import dataclasses
     from pathlib import Path
 
-    from pushviz_drake.diagram import run_scenario
     from pushviz_drake.evaluation.metrics import run_metrics
-    from pushviz_drake.scenario import load_scenario
+    from pushviz_drake.run import run_scenario
+    from pushviz_drake.scenario_io import load_scenario
 
     scenario = load_scenario(Path(__file__).resolve().parents[2] / "examples/khepera_fig12.yaml")
     scenario.mode = "kinematic"

@@ -7,13 +7,15 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pushviz_drake.scenario import ScenarioError, load_scenario_text
+from pushviz_drake.scenario import ScenarioError
+from pushviz_drake.scenario_io import load_scenario_text
 
 #: Field names of the schema, so that generated documents reach the typed fields (and the
 #: validation) and not only the unknown-key error.
 KEYS = [
     "name", "robots", "mode", "object", "pushers", "camera", "controller", "success",
-    "duration", "time_step", "random_seed", "size", "vertices", "mass", "height",
+    "duration", "plant", "time_step", "contact_model", "planner", "random_seed", "size",
+    "vertices", "mass", "height",
     "initial_pose", "target_pose", "x", "y", "yaw_deg", "position", "look_at", "width",
     "fx", "fy", "cx", "cy", "fov_y_deg", "rate_hz", "k_rho", "k_alpha", "k_phi", "max_speed",
     "left_start", "right_start", "radius", "friction_table", "friction_pusher", "directions",

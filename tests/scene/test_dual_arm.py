@@ -199,7 +199,7 @@ def test_contact_probe_sees_an_arm_on_the_table_and_the_arms_crossing():
         for i, instance in enumerate(scene.arm_instances):
             q = plant.GetPositions(plant_context, instance)
             diagram.get_input_port(i).FixValue(context, np.concatenate([q, np.zeros(7)]))
-        simulator.AdvanceTo(scenario.time_step)
+        simulator.AdvanceTo(scenario.plant.time_step)
         return probe.GetOutputPort("contacts").Eval(probe.GetMyContextFromRoot(context))
 
     assert list(contacts_with(None)) == [0, 0, 0]

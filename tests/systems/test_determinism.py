@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: Long enough for the approach and the first seconds of pushing.

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.approach import Phase
-from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import Pose2d, load_scenario
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario import Pose2d
+from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.scene.dual_arm import joint_limits, velocity_limits
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

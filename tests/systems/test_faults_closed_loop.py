@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.approach import Phase
-from pushviz_drake.diagram import SETTLE_TIME, run_scenario
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.run import SETTLE_TIME, run_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: Rendered runs take about 1 s of wall time per simulated second on 2 cores.

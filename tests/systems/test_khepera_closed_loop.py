@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.approach import Phase, point_in_polygon
-from pushviz_drake.diagram import run_scenario
-from pushviz_drake.scenario import Pose2d, load_scenario
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario import Pose2d
+from pushviz_drake.scenario_io import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: The approach must be over (pushing started) within this simulated time (s).

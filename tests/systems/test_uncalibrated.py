@@ -15,7 +15,7 @@ import pytest
 
 import pushviz_drake
 from pushviz_drake.diagram import build_diagram
-from pushviz_drake.scenario import load_scenario
+from pushviz_drake.scenario_io import load_scenario
 
 PACKAGE = Path(pushviz_drake.__file__).resolve().parent
 EXAMPLES = PACKAGE.parent / "examples"

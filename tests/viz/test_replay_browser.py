@@ -76,8 +76,8 @@ def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
 
     from pydrake.geometry import Meshcat  # noqa: PLC0415
 
-    from pushviz_drake.diagram import run_scenario  # noqa: PLC0415
-    from pushviz_drake.scenario import load_scenario_text  # noqa: PLC0415
+    from pushviz_drake.run import run_scenario  # noqa: PLC0415
+    from pushviz_drake.scenario_io import load_scenario_text  # noqa: PLC0415
     from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
 
     meshcat = Meshcat()

@@ -1,0 +1,185 @@
+"""The controller: images in, robot commands out; nothing else.
+
+:func:`MakePushController` builds one Diagram from the scenario's controller settings, the
+object's own geometry (footprint and marker layout, in its own frame) and the robots' marker
+layouts: the feature source (the OpenCV extractor on ``camera.rgb_image``, or the reader of
+``camera.marker_corners``), the perception faults when the scenario asks for them (dropped
+frames, latency, corner noise: they stand for the detector and the image pipeline, so they act
+where those do, between the feature source and its users), the direction and pushing-point
+selector (Secs. 4-5), the visual servo (24)-(25), (42)-(44), and the robot kind's pusher
+adapter. It has no access to ground truth, the camera's pose or intrinsics: its only inputs
+are the camera port and the robots' own feedback (``arm_status_i``), so the uncalibrated rule
+holds by construction. Exported ports:
+
+- input ``camera.rgb_image`` or ``camera.marker_corners`` (as the station's output), and the
+  robot kind's feedback inputs;
+- outputs: the robot kind's command ports, ``controller_telemetry``
+  (``CONTROLLER_TELEMETRY``), ``adapter_telemetry`` (the kind's columns) and ``selection``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.perception.images import TargetImageError
+from pushviz_drake.robots import robot_kind
+from pushviz_drake.scenario import Scenario, without_ground_truth
+from pushviz_drake.scene.object_model import footprint_vertices, object_layout
+from pushviz_drake.systems.controller import (
+    DirectionAndPointSelector,
+    SelectorParams,
+    ServoParams,
+    VisualServoController,
+)
+
+
+@dataclass
+class PushController:
+    """The controller Diagram and handles into it."""
+
+    diagram: object
+    feature_source: object
+    selector: DirectionAndPointSelector
+    servo: VisualServoController
+    adapter: object
+    target_features: ImageFeatures
+
+
+@dataclass(frozen=True)
+class ObjectGeometry:
+    """What the controller knows of the object and the robots: their own geometry."""
+
+    footprint: np.ndarray
+    object_layout: object
+    pusher_layouts: tuple
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> ObjectGeometry:
+        return cls(
+            footprint=footprint_vertices(scenario.object),
+            object_layout=object_layout(scenario.object),
+            pusher_layouts=robot_kind(scenario).pusher_layouts(scenario),
+        )
+
+
+def target_features(scenario: Scenario, observation) -> ImageFeatures:
+    """The target's features through the same code as the run's: the extractor for an RGB
+    image, ``features_from_corners`` for marker corners (projected mode). Raises
+    TargetImageError when no object is found."""
+    geometry = ObjectGeometry.from_scenario(scenario)
+    if isinstance(observation, np.ndarray):
+        features = extract_features(
+            observation,
+            detector=MarkerDetector(),
+            object_layout=geometry.object_layout,
+            footprint=geometry.footprint,
+            pusher_layouts=geometry.pusher_layouts,
+        )
+    else:  # the target scene has no robots
+        features = features_from_corners(
+            observation,
+            object_layout=geometry.object_layout,
+            footprint=geometry.footprint,
+            pusher_layouts=(),
+        )
+    if not features.valid:
+        if scenario.object.target_image:
+            raise TargetImageError(
+                f"object.target_image: no object detected in {scenario.object.target_image} "
+                "(its top-face markers must be visible)"
+            )
+        raise TargetImageError(
+            "object.target_pose: no object detected in the rendered target image (are its "
+            "markers in view?)"
+        )
+    return features
+
+
+def MakePushController(scenario: Scenario, *, target: ImageFeatures) -> PushController:  # noqa: N802
+    """Build the controller for ``scenario`` steering towards ``target`` (the target image's
+    features, :func:`target_features`). Built from ``without_ground_truth(scenario)``: the
+    poses and the camera model are NaN here."""
+    scenario = without_ground_truth(scenario)
+    kind = robot_kind(scenario)
+    geometry = ObjectGeometry.from_scenario(scenario)
+    builder = DiagramBuilder()
+    period = 1.0 / scenario.camera.rate_hz
+    if scenario.mode == "rendered":
+        from pushviz_drake.systems.features import CameraFeatureExtractor  # noqa: PLC0415
+
+        source = builder.AddSystem(CameraFeatureExtractor(
+            period=period, object_layout=geometry.object_layout, footprint=geometry.footprint,
+            pusher_layouts=geometry.pusher_layouts,
+        ))
+        builder.ExportInput(source.GetInputPort("color_image"), "camera.rgb_image")
+    else:
+        from pushviz_drake.systems.features import MarkerCornerReader  # noqa: PLC0415
+
+        source = builder.AddSystem(MarkerCornerReader(
+            object_layout=geometry.object_layout, footprint=geometry.footprint,
+            pusher_layouts=geometry.pusher_layouts,
+        ))
+        builder.ExportInput(source.GetInputPort("marker_corners"), "camera.marker_corners")
+    source.set_name("feature_source")
+    features = source.GetOutputPort("features")
+    faults = _perception_faults(scenario, geometry)
+    if faults is not None:
+        builder.AddSystem(faults)
+        builder.Connect(features, faults.get_input_port())
+        features = faults.get_output_port()
+
+    selector = builder.AddSystem(DirectionAndPointSelector(
+        params=SelectorParams.from_scenario(scenario, pusher_radius=kind.pusher_radius(scenario)),
+        target_features=target, footprint=geometry.footprint,
+    ))
+    selector.set_name("selector")
+    servo = builder.AddSystem(
+        VisualServoController(params=ServoParams.from_scenario(scenario), target_features=target)
+    )
+    servo.set_name("servo")
+    adapter = builder.AddSystem(kind.make_adapter(scenario, footprint=geometry.footprint))
+    adapter.set_name("adapter")
+    for system in (selector, servo, adapter):
+        builder.Connect(features, system.GetInputPort("features"))
+    builder.Connect(selector.GetOutputPort("selection"), servo.GetInputPort("selection"))
+    builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
+    builder.Connect(servo.GetOutputPort("servo"), adapter.GetInputPort("servo"))
+    builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
+    for name in kind.command_ports:
+        builder.ExportOutput(adapter.GetOutputPort(name), name)
+    for name in kind.feedback_ports:
+        builder.ExportInput(adapter.GetInputPort(name), name)
+    builder.ExportOutput(servo.GetOutputPort("telemetry"), "controller_telemetry")
+    builder.ExportOutput(adapter.GetOutputPort("telemetry"), "adapter_telemetry")
+    builder.ExportOutput(selector.GetOutputPort("selection"), "selection")
+    diagram = builder.Build()
+    diagram.set_name("controller")
+    return PushController(diagram=diagram, feature_source=source, selector=selector,
+                          servo=servo, adapter=adapter, target_features=target)
+
+
+def _perception_faults(scenario: Scenario, geometry: ObjectGeometry):
+    """Dropped frames, latency and corner noise (both modes) and, in projected mode, the
+    occluder hiding markers (rendered mode: the station paints it into the image, so the
+    extractor finds what is left); None without them."""
+    from pushviz_drake.perception.faults import Occluder  # noqa: PLC0415
+    from pushviz_drake.systems.faults import FeatureFaults  # noqa: PLC0415
+
+    f = scenario.faults
+    rendered = scenario.mode == "rendered"
+    if not (f.feature_faults or (f.occluder_width_px > 0 and not rendered)):
+        return None
+    system = FeatureFaults(
+        period=1.0 / scenario.camera.rate_hz, seed=scenario.random_seed,
+        object_layout=geometry.object_layout, footprint=geometry.footprint,
+        pusher_layouts=geometry.pusher_layouts, drop_rate=f.drop_rate, latency=f.latency,
+        pixel_noise_px=f.pixel_noise_px,
+        occluder=Occluder() if rendered else Occluder.from_faults(f),
+    )
+    system.set_name("feature_faults")
+    return system
