@@ -14,7 +14,7 @@ Subcommands:
 
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
-  table (see :mod:`pushviz_drake.core.stability`). Defaults: the paper's Sec. 3.5 scenario.
+  table (see :mod:`pushviz_drake.core.stability_analysis`). Defaults: the paper's Sec. 3.5 scenario.
 
 check-gains exit status: 0 when every counted condition holds, 1 when some fail, 2 on invalid
 input.
@@ -34,7 +34,7 @@ import sys
 PROG = "pushviz"
 
 # The Sec. 3.5 scenario as plain literals (no numpy import for --help); tests keep them equal
-# to the constants of pushviz_drake.core.stability.
+# to the constants of pushviz_drake.core.paper_sec35.
 _SEC35_GAINS = (0.2, 0.7, 0.4)  # k_rho, k_alpha, k_phi
 _SEC35_CAMERA_POSITION = (-2.0, 1.0, 2.0)  # m
 _SEC35_LOOK_AT = (-0.25, 0.5, 0.0)  # m
@@ -133,7 +133,7 @@ def _add_check_gains(subparsers) -> None:
     w.add_argument("--mode", choices=("run", "workspace", "both"), default="both",
                    help="bounds along the run from --start, over the workspace box, or both")
 
-    a = p.add_argument_group("analysis choices (see pushviz_drake.core.stability)")
+    a = p.add_argument_group("analysis choices (see pushviz_drake.core.stability_bounds)")
     a.add_argument("--samples", type=int, default=20000, help="workspace samples")
     a.add_argument("--seed", type=int, default=0, help="sampling seed")
     a.add_argument("--length-unit", type=float, default=1e-3,
@@ -178,12 +178,25 @@ def _cmd_check_gains(args: argparse.Namespace) -> int:
     """``pushviz check-gains``: print the StabilityReport(s); exit 0 / 1 / 2."""
     import numpy as np  # noqa: PLC0415
 
-    from pushviz_drake.core import stability as stab  # noqa: PLC0415
     from pushviz_drake.core.camera_model import (  # noqa: PLC0415
         PinholeCamera,
         plane_to_image_homography,
     )
     from pushviz_drake.core.control_law import Gains  # noqa: PLC0415
+    from pushviz_drake.core.paper_sec35 import PAPER_SEC35_REFERENCE  # noqa: PLC0415
+    from pushviz_drake.core.stability_analysis import (  # noqa: PLC0415
+        analyze_run,
+        analyze_workspace,
+    )
+    from pushviz_drake.core.stability_bounds import (  # noqa: PLC0415
+        AnalysisSettings,
+        PlanarPose,
+        Workspace,
+        check_in_front,
+    )
+    from pushviz_drake.evaluation.stability_report import (  # noqa: PLC0415
+        format_stability_report,
+    )
 
     try:
         gains = Gains(k_rho=args.k_rho, k_alpha=args.k_alpha, k_phi=args.k_phi)
@@ -193,20 +206,20 @@ def _cmd_check_gains(args: argparse.Namespace) -> int:
             cy=args.cy,
         )
         H = plane_to_image_homography(camera)
-        target = stab.PlanarPose(args.target[0], args.target[1], math.radians(args.target[2]))
-        start = stab.PlanarPose(args.start[0], args.start[1], math.radians(args.start[2]))
-        workspace = stab.Workspace(
+        target = PlanarPose(args.target[0], args.target[1], math.radians(args.target[2]))
+        start = PlanarPose(args.start[0], args.start[1], math.radians(args.start[2]))
+        workspace = Workspace(
             x_range=tuple(args.x_range), y_range=tuple(args.y_range),
             yaw_range=tuple(math.radians(v) for v in args.yaw_range), target=target,
             start=start,
         )
-        settings = stab.AnalysisSettings(
+        settings = AnalysisSettings(
             length_unit=args.length_unit, phi_split=args.phi_split,
             phi_0=math.radians(args.phi_0), phi_bar_0=math.radians(args.phi_bar_0),
             epsilon_alpha=math.radians(args.epsilon_alpha), push_radius=args.push_radius,
             rho_bar_plus=args.rho_bar_plus, num_samples=args.samples, seed=args.seed,
         )
-        stab.check_in_front(H, np.array([[target.x, target.y], [start.x, start.y]]))
+        check_in_front(H, np.array([[target.x, target.y], [start.x, start.y]]))
     except ValueError as exc:
         return _error(str(exc))
 
@@ -218,14 +231,14 @@ def _cmd_check_gains(args: argparse.Namespace) -> int:
         print(f"{PROG}: warning: part of the workspace, start or target is outside the "
               f"{camera.width} x {camera.height} image", file=sys.stderr)
 
-    reference = stab.PAPER_SEC35_REFERENCE if _is_sec35_default(args) else None
+    reference = PAPER_SEC35_REFERENCE if _is_sec35_default(args) else None
     reports = []
     try:
         if args.mode in ("run", "both"):
-            report, _ = stab.analyze_run(H, start, target, gains, settings, reference=reference)
+            report, _ = analyze_run(H, start, target, gains, settings, reference=reference)
             reports.append(("run", report))
         if args.mode in ("workspace", "both"):
-            reports.append(("workspace", stab.analyze_workspace(H, workspace, gains, settings)))
+            reports.append(("workspace", analyze_workspace(H, workspace, gains, settings)))
     except ValueError as exc:
         return _error(str(exc))
 
@@ -235,7 +248,7 @@ def _cmd_check_gains(args: argparse.Namespace) -> int:
           f"roll {args.roll:g} deg")
     for _, report in reports:
         print()
-        print(report.format())
+        print(format_stability_report(report))
     ignored = {f"({label})" for label in args.ignore}
     failing = [
         f"{name}: {', '.join(f for f in report.failed if f not in ignored)}"

@@ -171,7 +171,7 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     image, and no robot may start overlapping the object (with 1 cm to spare).
     """
     from pushviz_drake.core.approach import edge_distances, point_in_polygon  # noqa: PLC0415
-    from pushviz_drake.core.kinematic_loop import pose_matrix  # noqa: PLC0415
+    from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
     camera = pinhole_camera(scenario)
     o, p = scenario.object, scenario.pushers

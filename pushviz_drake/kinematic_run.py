@@ -21,8 +21,9 @@ import numpy as np
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import plane_to_image_homography
 from pushviz_drake.core.image_state import ImageState, lyapunov_value
-from pushviz_drake.core.kinematic_loop import pose_matrix, simulate_kinematic
+from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.selection import select_task
+from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.scenario import Scenario
 
 _KINEMATIC_TERMINATION = {"converged": "converged", "stalled": "stopped", "timeout": "timeout"}

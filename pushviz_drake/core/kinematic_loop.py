@@ -21,17 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushviz_drake.core.angles import signed_angle, wrap_angle
+from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.control_law import Gains, servo_command
-from pushviz_drake.core.direction import DirectionChoice, direction_from_alpha, select_alpha
-from pushviz_drake.core.homography import (
-    apply_homography,
-    invert_homography,
-    map_direction,
-    unmap_direction,
-)
+from pushviz_drake.core.direction import DirectionChoice, select_motion_direction
+from pushviz_drake.core.homography import apply_homography, invert_homography, map_direction
 from pushviz_drake.core.image_state import ImageState, image_state
 from pushviz_drake.core.push_points import PushPoints, pushing_points
+from pushviz_drake.core.unicycle import pose_matrix, simulate_unicycle
 
 _ORIGIN = np.zeros(2)
 _STALL_STEP = 1e-9  # m and rad per step below which the object is considered stopped
@@ -66,46 +62,11 @@ class KinematicResult:
     push_points: PushPoints | None = None
 
 
-def pose_matrix(pose) -> np.ndarray:
-    """3 x 3 homogeneous X_WO of a planar pose (x, y, yaw): body point -> world point."""
-    x, y, yaw = (float(q) for q in pose)
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
-
-
 def _features(H: np.ndarray, pose, y_O: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Image centre and unit image direction of body direction y_O, object at ``pose``."""
     H_O = H @ pose_matrix(pose)
     origin = np.zeros(2)
     return apply_homography(H_O, origin), map_direction(H_O, origin, y_O)
-
-
-def select_body_direction(
-    *, start, target, H, gains: Gains, margin: float, iterations: int = 5
-) -> tuple[np.ndarray, DirectionChoice]:
-    """Body-fixed motion direction y_O chosen in the image by select_alpha (Sec. 4, (53)).
-
-    Starts from the body y axis; each iteration measures phi_bar with the current y_O, selects
-    alpha_bar, builds the image direction with signed_angle(u, y) = alpha_bar and maps it back to
-    the body through H composed with the start pose. Returns (y_O, the last DirectionChoice).
-    """
-    H = np.asarray(H, dtype=float)
-    H_start = H @ pose_matrix(start)
-    origin = np.zeros(2)
-    y_O = np.array([0.0, 1.0])
-    choice = None
-    for _ in range(max(1, iterations)):
-        G, y = _features(H, start, y_O)
-        G_star, y_star = _features(H, target, y_O)
-        state = image_state(G, G_star, y, y_star)
-        choice = select_alpha(state.phi_bar, margin=margin, **gains.as_kwargs())
-        y_des = direction_from_alpha(G, G_star, choice.alpha_bar)
-        y_new = unmap_direction(H_start, origin, y_des)
-        done = abs(signed_angle(y_O, y_new)) < 1e-12
-        y_O = y_new
-        if done:
-            break
-    return y_O, choice
 
 
 def simulate_kinematic(
@@ -164,9 +125,11 @@ def simulate_kinematic(
     start = np.asarray(start, dtype=float)
     target = np.asarray(target, dtype=float)
     if y_O is None:
-        y_O, choice = select_body_direction(
-            start=start, target=target, H=H, gains=gains, margin=margin
+        found = select_motion_direction(
+            H @ pose_matrix(start), H @ pose_matrix(target), gains, margin=margin,
+            iterations=5, tolerance=1e-12,
         )
+        y_O, choice = found.y_O, found.choice
     else:
         y_O = np.asarray(y_O, dtype=float) / np.linalg.norm(y_O)
         G, y = _features(H, start, y_O)
@@ -187,10 +150,11 @@ def simulate_kinematic(
 
     n_steps = int(math.ceil(duration / dt - 1e-9))
     poses, states, vs, omegas, scales = [], [], [], [], []
-    pose = start.copy()
     termination = "timeout"
     limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
-    for k in range(n_steps + 1):
+
+    def command(k: int, pose: np.ndarray):
+        nonlocal termination, limits
         H_O = H @ pose_matrix(pose)
         G = apply_homography(H_O, _ORIGIN)
         y = map_direction(H_O, _ORIGIN, y_O)
@@ -214,23 +178,14 @@ def simulate_kinematic(
         scales.append(cmd.scale)
         if state.rho_bar < rho_tol_px and abs(state.phi_bar) < phi_tol:
             termination = "converged"
-            break
+            return None
         V = cmd.v * speed_scale
-        d_theta = cmd.omega * dt
-        if V * dt < _STALL_STEP and abs(d_theta) < _STALL_STEP:
+        if V * dt < _STALL_STEP and abs(cmd.omega * dt) < _STALL_STEP:
             termination = "stalled"
-            break
-        if k == n_steps:
-            break
-        # Exact integration of the world unicycle for constant (V, omega) over dt.
-        theta = pose[2] + theta_O
-        if abs(d_theta) > 1e-9:
-            pose[0] += V / cmd.omega * (math.sin(theta + d_theta) - math.sin(theta))
-            pose[1] -= V / cmd.omega * (math.cos(theta + d_theta) - math.cos(theta))
-        else:
-            pose[0] += V * dt * math.cos(theta + 0.5 * d_theta)
-            pose[1] += V * dt * math.sin(theta + 0.5 * d_theta)
-        pose[2] = wrap_angle(pose[2] + d_theta)
+            return None
+        return V, cmd.omega
+
+    simulate_unicycle(start, command, dt=dt, steps=n_steps + 1, heading=theta_O)
 
     poses_arr = np.array(poses)
     final = poses_arr[-1]

@@ -17,8 +17,8 @@ import numpy as np
 from pushviz_drake.core.angles import motion_frame_axes
 from pushviz_drake.core.approach import edge_distances
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.core.direction import direction_from_alpha, select_alpha
-from pushviz_drake.core.homography import apply_homography, map_direction, unmap_direction
+from pushviz_drake.core.direction import select_motion_direction
+from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.image_state import ImageState, image_state, lyapunov_value
 from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints, pushing_points
 
@@ -126,9 +126,10 @@ def select_task(
 ) -> Selection:
     """Motion direction (Sec. 4) and pushing points (Sec. 5) from the first and target images.
 
-    ``directions="optimal"``: first the exact solution of (53) with T = I
-    (:func:`select_alpha`), iterated so that phi_bar is evaluated for the chosen direction
-    (phi_bar depends slightly on the direction under perspective). A box only admits motion
+    ``directions="optimal"``: first the exact solution of (53) with T = I, iterated four
+    times so that phi_bar is evaluated for the chosen direction (phi_bar depends slightly on
+    the direction under perspective): the fixed-point search of
+    :func:`~pushviz_drake.core.direction.select_motion_direction`. A box only admits motion
     directions within atan(mu) of a face normal (elsewhere (59) has no region); when the
     optimum is not pushable, the pushable direction with the smallest Lyapunov value (54)
     (without its rho_bar term, which (53) does not vary) among those meeting (42) is taken (a
@@ -174,13 +175,8 @@ def select_task(
         raise ValueError(f"directions must be one of {DIRECTION_MODES}, got {directions!r}")
     footprint = np.asarray(footprint, dtype=float)
     k = dict(k_rho=gains.k_rho, k_alpha=gains.k_alpha, k_phi=gains.k_phi)
-    G = apply_homography(H, _ORIGIN)
-    G_star = apply_homography(H_target, _ORIGIN)
-    y_O = np.array([0.0, 1.0])
-    for _ in range(4):
-        state, _, _ = image_state_for(H, H_target, y_O)
-        choice = select_alpha(state.phi_bar, margin=margin, **k)
-        y_O = unmap_direction(H, _ORIGIN, direction_from_alpha(G, G_star, choice.alpha_bar))
+    found = select_motion_direction(H, H_target, gains, margin=margin, iterations=4)
+    y_O, choice = found.y_O, found.choice
     searched = directions in ("face_normal", "face_normal_centre")
     if not searched:
         try:

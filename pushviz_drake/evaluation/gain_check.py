@@ -1,7 +1,7 @@
 """The paper's gain conditions for one scenario, checked by ``pushviz run`` before it simulates.
 
 :func:`check_scenario_gains` evaluates the conditions of Sec. 3.3-3.4 with
-:func:`pushviz_drake.core.stability.analyze_run`, the analysis behind ``pushviz check-gains
+:func:`pushviz_drake.core.stability_analysis.analyze_run`, the analysis behind ``pushviz check-gains
 --mode run``, for the scenario's gains, camera and task. It uses the ground-truth camera: an
 analysis of the set-up, never an input of the (uncalibrated) controller.
 
@@ -14,7 +14,7 @@ Choices (each also a ``check-gains`` option):
   ("simulated results using the proposed control law"). The bounds (9)-(12) are taken over it.
 * Length unit: ``controller.speed_scale`` (v [px/s] is sent as ``speed_scale`` m/s per px/s,
   so T_rho is in px per ``speed_scale`` metres; 1 mm for the paper's Kheperas).
-* phi split: ``offset`` (see :mod:`pushviz_drake.core.stability`). The paper's literal (22)
+* phi split: ``offset`` (see :mod:`pushviz_drake.core.stability_bounds`). The paper's literal (22)
   uses, where |phi| < phi_0, the local stretch ratio of the camera (about 1.6 for the examples'
   45 deg camera) as T_phi, which then dominates T_phi^max and fails (26) for the paper's own
   gains along the whole run; the offset split gives the exact decomposition of (21).
@@ -23,8 +23,8 @@ Choices (each also a ``check-gains`` option):
 
 Counted conditions: (9)-(11), (26), (29), (45), (46) (:data:`CHECKED`). Condition (30) is not
 counted: it fails for every choice of gains (lambda_max(P) >= p22 of (31) gives
-4 k_rho T_rho lambda_max(P) > 2; proof in :mod:`pushviz_drake.core.stability`), so it carries
-no information about a scenario's gains.
+4 k_rho T_rho lambda_max(P) > 2; proof in :mod:`pushviz_drake.core.stability_conditions`), so
+it carries no information about a scenario's gains.
 """
 
 from __future__ import annotations
@@ -34,10 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushviz_drake.core import stability as stab
 from pushviz_drake.core.approach import edge_distances
 from pushviz_drake.core.camera_model import plane_to_image_homography
 from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.stability_analysis import analyze_run
+from pushviz_drake.core.stability_bounds import AnalysisSettings, PlanarPose
+from pushviz_drake.core.stability_conditions import Condition, StabilityReport
 from pushviz_drake.scenario import Scenario
 
 #: Conditions that make the check fail.
@@ -54,8 +56,8 @@ class GainCheck:
     counted conditions that do not hold; error: why the analysis could not run ("" if it ran).
     """
 
-    report: stab.StabilityReport | None
-    failing: tuple[stab.Condition, ...]
+    report: StabilityReport | None
+    failing: tuple[Condition, ...]
     error: str = ""
 
     @property
@@ -90,17 +92,17 @@ def check_scenario_gains(scenario: Scenario) -> GainCheck:
     o, k = scenario.object, scenario.controller
     gains = Gains(k_rho=k.k_rho, k_alpha=k.k_alpha, k_phi=k.k_phi)
     start, target = (
-        stab.PlanarPose(p.x, p.y, math.radians(p.yaw_deg))
+        PlanarPose(p.x, p.y, math.radians(p.yaw_deg))
         for p in (o.initial_pose, o.target_pose)
     )
     try:
         H = plane_to_image_homography(pinhole_camera(scenario), plane_z=o.height)
-        settings = stab.AnalysisSettings(
+        settings = AnalysisSettings(
             length_unit=k.speed_scale, phi_split="offset",
             epsilon_alpha=math.radians(EPSILON_ALPHA_DEG),
             push_radius=push_radius(footprint_vertices(o)),
         )
-        report, _ = stab.analyze_run(H, start, target, gains, settings)
+        report, _ = analyze_run(H, start, target, gains, settings)
     except ValueError as e:
         return GainCheck(report=None, failing=(), error=str(e))
     failing = tuple(c for c in report.conditions if c.label in CHECKED and not c.satisfied)

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from pushviz_drake import cli
-from pushviz_drake.core import stability
+from pushviz_drake.core import paper_sec35
 
 SUBPROCESS_TIMEOUT = 120  # s
 FAST = ["--samples", "2000"]
@@ -29,20 +29,20 @@ def _subprocess(*argv):
 
 
 def test_defaults_are_the_sec35_scenario():
-    camera = stability.paper_sec35_camera()
+    camera = paper_sec35.paper_sec35_camera()
     assert cli._SEC35_GAINS == (
-        stability.PAPER_SEC35_GAINS.k_rho,
-        stability.PAPER_SEC35_GAINS.k_alpha,
-        stability.PAPER_SEC35_GAINS.k_phi,
+        paper_sec35.PAPER_SEC35_GAINS.k_rho,
+        paper_sec35.PAPER_SEC35_GAINS.k_alpha,
+        paper_sec35.PAPER_SEC35_GAINS.k_phi,
     )
-    assert cli._SEC35_CAMERA_POSITION == stability.PAPER_SEC35_CAMERA_POSITION
-    assert cli._SEC35_LOOK_AT == stability.PAPER_SEC35_LOOK_AT
+    assert cli._SEC35_CAMERA_POSITION == paper_sec35.PAPER_SEC35_CAMERA_POSITION
+    assert cli._SEC35_LOOK_AT == paper_sec35.PAPER_SEC35_LOOK_AT
     assert cli._SEC35_FOCAL_PX == pytest.approx(camera.fx, rel=1e-12)
     assert cli._SEC35_IMAGE == (camera.width, camera.height)
-    ws = stability.PAPER_SEC35_WORKSPACE
+    ws = paper_sec35.PAPER_SEC35_WORKSPACE
     assert cli._SEC35_X_RANGE == ws.x_range and cli._SEC35_Y_RANGE == ws.y_range
     assert tuple(math.radians(v) for v in cli._SEC35_YAW_RANGE) == pytest.approx(ws.yaw_range)
-    start = stability.PAPER_SEC35_START
+    start = paper_sec35.PAPER_SEC35_START
     assert cli._SEC35_START == pytest.approx((start.x, start.y, math.degrees(start.yaw)))
 
 

@@ -8,13 +8,19 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from pushviz_drake.core.angles import signed_angle, wrap_angle
+from pushviz_drake.core.camera_model import PinholeCamera, plane_to_image_homography
+from pushviz_drake.core.control_law import Gains
 from pushviz_drake.core.direction import (
     DirectionChoice,
     direction_from_alpha,
     optimal_alpha,
     select_alpha,
+    select_motion_direction,
 )
+from pushviz_drake.core.homography import apply_homography, map_direction
+from pushviz_drake.core.image_state import image_state, lyapunov_value
 from pushviz_drake.core.lyapunov import lyapunov_matrix
+from pushviz_drake.core.unicycle import pose_matrix
 
 ANGLE_TOL = 1e-12
 CONSTRAINT_TOL = 1e-12
@@ -176,3 +182,52 @@ def test_direction_from_alpha_goal_behind_and_coincident():
     assert np.allclose(y, [-1.0, 0.0], atol=1e-12)
     with pytest.raises(ValueError, match="coincide"):
         direction_from_alpha([1.0, 1.0], [1.0, 1.0], 0.3)
+
+
+# ------------------------------------------------------------------------------------------
+# select_motion_direction: (53) solved in the image, two searches
+# ------------------------------------------------------------------------------------------
+
+
+def _perspective_H():
+    camera = PinholeCamera.from_look_at(position=(-2.0, 1.0, 2.0), look_at=(-0.25, 0.5, 0.0),
+                                        roll=0.0, width=640, height=640, fx=750.0, fy=750.0)
+    return plane_to_image_homography(camera)
+
+
+def test_fixed_point_and_grid_searches_agree_to_the_grid_resolution():
+    H = _perspective_H()
+    H0, H1 = H @ pose_matrix((-0.5, 1.0, math.radians(45.0))), H @ pose_matrix((0.0, 0.0, 0.0))
+    gains = Gains(k_rho=0.2, k_alpha=0.7, k_phi=0.4)
+    fixed = select_motion_direction(H0, H1, gains, iterations=50, tolerance=1e-14)
+    grid = select_motion_direction(H0, H1, gains, search="grid", grid=3600)
+    assert fixed.choice is not None and grid.choice is None
+    assert abs(np.linalg.norm(fixed.y_O) - 1.0) < 1e-12
+    assert grid.y_O == pytest.approx([math.cos(grid.angle), math.sin(grid.angle)])
+    # Both solve (53); the fixed point minimises V of (54) over alpha_bar with phi_bar frozen,
+    # the grid minimises V itself, phi_bar's dependence on the direction included. Under this
+    # perspective they differ by about 2 deg, and the grid's V is the smaller.
+    assert abs(wrap_angle(fixed.angle - grid.angle)) < math.radians(3.0)
+    assert _V(H0, H1, grid.y_O, gains) < _V(H0, H1, fixed.y_O, gains)
+
+
+def _V(H0, H1, y_O, gains):
+    origin = np.zeros(2)
+    state = image_state(
+        apply_homography(H0, origin), apply_homography(H1, origin),
+        map_direction(H0, origin, y_O), map_direction(H1, origin, y_O),
+    )
+    return lyapunov_value(state, **gains.as_kwargs())
+
+
+def test_fixed_point_search_stops_early_only_with_a_tolerance():
+    H = _perspective_H()
+    H0, H1 = H @ pose_matrix((-0.5, 1.0, math.radians(45.0))), H @ pose_matrix((0.0, 0.0, 0.0))
+    gains = Gains(k_rho=0.2, k_alpha=0.7, k_phi=0.4)
+    one = select_motion_direction(H0, H1, gains, iterations=1)
+    many = select_motion_direction(H0, H1, gains, iterations=40, tolerance=1e-12)
+    more = select_motion_direction(H0, H1, gains, iterations=80, tolerance=1e-12)
+    assert abs(wrap_angle(one.angle - many.angle)) > 1e-6  # one iteration is not the fixed point
+    assert np.array_equal(many.y_O, more.y_O)  # stopped at the same iterate
+    with pytest.raises(ValueError):
+        select_motion_direction(H0, H1, gains, search="newton")

@@ -7,13 +7,10 @@ import pytest
 
 from pushviz_drake.core.angles import signed_angle, wrap_angle
 from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.direction import select_motion_direction
 from pushviz_drake.core.homography import apply_homography
-from pushviz_drake.core.kinematic_loop import (
-    KinematicResult,
-    pose_matrix,
-    select_body_direction,
-    simulate_kinematic,
-)
+from pushviz_drake.core.kinematic_loop import KinematicResult, simulate_kinematic
+from pushviz_drake.core.unicycle import pose_matrix
 
 KHEPERA = Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4)
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])  # 0.8 m x 0.4 m footprint
@@ -120,9 +117,11 @@ def test_straight_approach_converges_and_uses_speed_scale():
 def test_selected_direction_realises_the_chosen_alpha():
     start = (0.6, -0.3, 2.0)
     margin = math.radians(5.0)
-    y_O, choice = select_body_direction(
-        start=start, target=(0.0, 0.0, 0.0), H=H_PERSPECTIVE, gains=KHEPERA, margin=margin
+    found = select_motion_direction(
+        H_PERSPECTIVE @ pose_matrix(start), H_PERSPECTIVE @ pose_matrix((0.0, 0.0, 0.0)),
+        KHEPERA, margin=margin, iterations=5, tolerance=1e-12,
     )
+    y_O, choice = found.y_O, found.choice
     assert abs(np.linalg.norm(y_O) - 1.0) < 1e-12
     res = _run(start, margin=margin, duration=0.1)
     rho, alpha, phi, psi = res.image_states[0]

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.core.kinematic_loop import pose_matrix
 from pushviz_drake.core.selection import face_normals, select_task, servo_geometry
+from pushviz_drake.core.unicycle import pose_matrix
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 GAINS = Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4)

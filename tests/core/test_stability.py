@@ -11,36 +11,41 @@ from hypothesis import strategies as st
 
 from pushviz_drake.core.camera_model import PinholeCamera, plane_to_image_homography
 from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.direction import select_motion_direction
 from pushviz_drake.core.homography import map_direction
 from pushviz_drake.core.image_state import image_state
 from pushviz_drake.core.lyapunov import lyapunov_matrix, solve_lyapunov, system_matrix
-from pushviz_drake.core.stability import (
+from pushviz_drake.core.paper_sec35 import (
     PAPER_SEC35_GAINS,
     PAPER_SEC35_REFERENCE,
     PAPER_SEC35_START,
     PAPER_SEC35_TARGET,
     PAPER_SEC35_WORKSPACE,
+    paper_sec35_camera,
+)
+from pushviz_drake.core.stability_analysis import analyze_run, analyze_workspace
+from pushviz_drake.core.stability_bounds import (
     AnalysisSettings,
     PlanarPose,
     TBounds,
     Workspace,
-    analyze_run,
-    analyze_workspace,
+    forward_motion_mask,
+    sample_workspace,
+    state_samples,
+)
+from pushviz_drake.core.stability_conditions import (
     condition_26,
     condition_30,
     condition_45,
     condition_46,
     eigenvalues_48,
-    forward_motion_mask,
     lambda_max_P_lower_bound,
     lyapunov_residual,
-    paper_sec35_camera,
     report_from_bounds,
-    sample_workspace,
-    select_motion_direction,
-    simulate_closed_loop,
-    state_samples,
 )
+from pushviz_drake.core.stability_run import simulate_closed_loop
+from pushviz_drake.core.unicycle import pose_matrix
+from pushviz_drake.evaluation.stability_report import format_stability_report
 
 LYAPUNOV_TOL = 1e-9  # residual of A^T P + P A + I relative to |P|
 EIG_TOL = 1e-9
@@ -286,9 +291,18 @@ def test_sampling_is_seeded():
 # ------------------------------------------------------------------------------------------
 
 
+def _grid_beta(H, start, target, gains):
+    """Body angle of the analysis' motion direction (the grid search of (53))."""
+    return select_motion_direction(
+        H @ pose_matrix((start.x, start.y, start.yaw)),
+        H @ pose_matrix((target.x, target.y, target.yaw)),
+        gains, search="grid",
+    ).angle
+
+
 def test_motion_direction_meets_forward_condition_42():
     H = _oblique_H()
-    beta = select_motion_direction(H, PAPER_SEC35_START, PAPER_SEC35_TARGET, PAPER_SEC35_GAINS)
+    beta = _grid_beta(H, PAPER_SEC35_START, PAPER_SEC35_TARGET, PAPER_SEC35_GAINS)
     s = state_samples(H, [PAPER_SEC35_START.x, PAPER_SEC35_START.y], [0.0, 0.0],
                       PAPER_SEC35_START.yaw + beta, beta)
     assert forward_motion_mask(s)[0]
@@ -318,7 +332,7 @@ def test_sec35_run_report_matches_the_paper_where_it_can():
         assert rep.condition(c).satisfied, c
     assert not rep.condition("(30)").satisfied  # never satisfiable, see above
     assert rep.lambda_max_P > 100.0 * PAPER_SEC35_REFERENCE.lambda_max_P
-    text = rep.format()
+    text = format_stability_report(rep)
     for label in ("(26)", "(29)", "(30)", "(45)", "(46)", "paper min"):
         assert label in text
 
@@ -363,7 +377,7 @@ def test_closed_loop_convergence_follows_condition_29_for_an_undistorted_camera(
 def test_motion_direction_is_defined_when_29_fails_at_T_identity():
     H = _oblique_H()
     g = Gains(0.2, 0.45, 0.4)  # k_alpha < k_phi + k_rho
-    beta = select_motion_direction(H, PAPER_SEC35_START, PAPER_SEC35_TARGET, g)
+    beta = _grid_beta(H, PAPER_SEC35_START, PAPER_SEC35_TARGET, g)
     s = state_samples(H, [PAPER_SEC35_START.x, PAPER_SEC35_START.y], [0.0, 0.0],
                       PAPER_SEC35_START.yaw + beta, beta)
     assert forward_motion_mask(s)[0]

@@ -11,8 +11,8 @@ import pytest
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.control_law import Gains, ObjectCommand
 from pushviz_drake.core.image_state import ImageState
-from pushviz_drake.core.kinematic_loop import pose_matrix
 from pushviz_drake.core.selection import ServoGeometry, select_task
+from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.arm import ArmPusherAdapter
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput

@@ -10,8 +10,8 @@ from pydrake.systems.analysis import Simulator
 
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.core.kinematic_loop import pose_matrix
 from pushviz_drake.core.selection import select_task
+from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 from pushviz_drake.systems.khepera import SEARCH_TURN_RATE, KheperaPusherAdapter
