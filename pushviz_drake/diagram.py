@@ -170,7 +170,7 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     The object (initial and target pose) and each robot's start must be fully in the camera's
     image, and no robot may start overlapping the object (with 1 cm to spare).
     """
-    from pushviz_drake.core.approach import edge_distances, point_in_polygon  # noqa: PLC0415
+    from pushviz_drake.core.polygon import edge_distances, point_in_polygon  # noqa: PLC0415
     from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
     camera = pinhole_camera(scenario)

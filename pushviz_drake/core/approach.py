@@ -23,6 +23,12 @@ from enum import IntEnum
 import numpy as np
 
 from pushviz_drake.core.angles import signed_angle
+from pushviz_drake.core.polygon import (
+    edge_distances,
+    inflate_polygon,
+    point_in_polygon,
+    segment_hits_polygon,
+)
 
 
 class Phase(IntEnum):
@@ -73,86 +79,6 @@ def approach_targets(
         standoff=contact - standoff * y,
         normal=np.asarray(normal, dtype=float),
     )
-
-
-def inflate_polygon(polygon: np.ndarray, distance: float) -> np.ndarray:
-    """A convex CCW polygon grown outwards by ``distance``.
-
-    Each vertex moves out along the bisector far enough that every edge moves by at least
-    ``distance`` (corners are cut no closer than ``distance``), so the result contains the
-    Minkowski sum of the polygon and a disc of that radius.
-    """
-    polygon = np.ascontiguousarray(polygon, dtype=float)
-    return _inflated(polygon.tobytes(), polygon.shape, float(distance))
-
-
-@functools.lru_cache(maxsize=256)
-def _inflated(data: bytes, shape: tuple, distance: float) -> np.ndarray:
-    """inflate_polygon of the polygon with these bytes, computed once: the adapters grow
-    the same footprint by the same margins every frame. Read-only, as it is shared."""
-    polygon = np.frombuffer(data, dtype=float).reshape(shape)
-    n = len(polygon)
-    out = np.empty_like(polygon)
-    for i in range(n):
-        prev_edge = polygon[i] - polygon[i - 1]
-        next_edge = polygon[(i + 1) % n] - polygon[i]
-        n1 = np.array([prev_edge[1], -prev_edge[0]]) / np.linalg.norm(prev_edge)
-        n2 = np.array([next_edge[1], -next_edge[0]]) / np.linalg.norm(next_edge)
-        bisector = n1 + n2
-        bisector /= np.linalg.norm(bisector)
-        out[i] = polygon[i] + bisector * distance / max(float(bisector @ n1), 0.2)
-    out.flags.writeable = False
-    return out
-
-
-def segment_hits_polygon(a: np.ndarray, b: np.ndarray, polygon: np.ndarray) -> bool:
-    """True when the open segment a-b passes through the interior of the convex CCW polygon.
-
-    Cyrus-Beck clipping: touching the boundary (grazing an edge or a vertex) is not a hit.
-    """
-    a = np.asarray(a, dtype=float)
-    d = np.asarray(b, dtype=float) - a
-    t_in, t_out = 0.0, 1.0
-    n = len(polygon)
-    for i in range(n):
-        p0, p1 = polygon[i], polygon[(i + 1) % n]
-        edge = p1 - p0
-        normal = np.array([edge[1], -edge[0]])  # outward for CCW
-        num = float(normal @ (a - p0))
-        den = float(normal @ d)
-        if abs(den) < 1e-15:
-            if num >= -1e-12:
-                return False  # parallel and outside (or on) this edge
-            continue
-        t = -num / den
-        if den < 0:
-            t_in = max(t_in, t)
-        else:
-            t_out = min(t_out, t)
-        if t_in >= t_out - 1e-9:
-            return False
-    return True
-
-
-def edge_distances(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """Distances from ``point`` (2,) or points (..., 2) to the polygon's n edges (edge i:
-    vertex i -> i+1): shape (n,) or (..., n)."""
-    a = np.asarray(polygon, dtype=float)
-    rel = np.asarray(point, dtype=float)[..., None, :] - a  # (..., n, 2)
-    edges = np.concatenate([a[1:], a[:1]]) - a
-    t = np.einsum("...ij,ij->...i", rel, edges) / np.einsum("ij,ij->i", edges, edges)
-    return np.linalg.norm(rel - np.clip(t, 0.0, 1.0)[..., None] * edges, axis=-1)
-
-
-def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
-    """True when ``point`` is strictly inside the convex CCW polygon."""
-    n = len(polygon)
-    for i in range(n):
-        edge = polygon[(i + 1) % n] - polygon[i]
-        rel = np.asarray(point) - polygon[i]
-        if edge[0] * rel[1] - edge[1] * rel[0] <= 0:
-            return False
-    return True
 
 
 #: How far (m) outside the obstacle the planner's corner waypoints lie.

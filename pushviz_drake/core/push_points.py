@@ -18,13 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushviz_drake.core.angles import motion_frame_axes, signed_angle
-
-CONTOUR_TOL = 1e-9
-"""Relative tolerance: a vertex whose turn has |sin| <= this is collinear with its neighbours."""
-
-
-class ContourError(ValueError):
-    """The contour is not a usable convex polygon (or the centre is not inside it)."""
+from pushviz_drake.core.polygon import CONTOUR_TOL, ContourError, convex_polygon
 
 
 class NoPushingRegionError(ContourError):
@@ -64,67 +58,6 @@ class PushPoints:
     def r_right(self) -> float:
         """|r_R|, the lever arm used by (44) when omega < 0."""
         return float(np.hypot(self.r_R_x, self.r_R_y))
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def convex_polygon(points, *, tol: float = CONTOUR_TOL) -> np.ndarray:
-    """Validate a convex contour and return it as an (N, 2) counter-clockwise array.
-
-    Accepts either orientation, an optional repeated closing point, repeated points, and
-    collinear intermediate points (they are removed: a straight edge sampled densely is still
-    one edge). The result is strictly convex: every vertex turns left by more than ``tol``
-    (relative sine). Raises ContourError for fewer than 3 distinct points, zero area (all
-    collinear), a reflex vertex (non-convex), a spike that doubles back on itself, or a
-    self-intersecting outline whose turns are all left (e.g. a pentagram, total turn 4 pi).
-    """
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ContourError(f"contour must be an (N, 2) array, got shape {pts.shape}")
-    if not np.all(np.isfinite(pts)):
-        raise ContourError("contour has non-finite coordinates")
-    if len(pts) < 3:
-        raise ContourError(f"contour needs at least 3 points, got {len(pts)}")
-    scale = float(np.max(np.ptp(pts, axis=0)))
-    if not scale > 0.0:
-        raise ContourError("contour points all coincide")
-    # Drop repeated consecutive points (including a closing copy of the first point).
-    step = np.linalg.norm(pts - np.roll(pts, 1, axis=0), axis=1)
-    pts = pts[step > tol * scale]
-    if len(pts) < 3:
-        raise ContourError("contour has fewer than 3 distinct points")
-    area = 0.5 * float(np.sum(_cross(pts, np.roll(pts, -1, axis=0))))
-    if abs(area) <= tol * scale**2:
-        raise ContourError("contour is degenerate: zero area (all points collinear)")
-    if area < 0.0:
-        pts = pts[::-1].copy()
-    # Remove collinear intermediate vertices until every remaining vertex turns.
-    while True:
-        e_in = pts - np.roll(pts, 1, axis=0)
-        e_out = np.roll(pts, -1, axis=0) - pts
-        norms = np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1)
-        sin_turn = _cross(e_in, e_out) / norms
-        dot = np.sum(e_in * e_out, axis=1)
-        straight = np.abs(sin_turn) <= tol
-        if np.any(straight & (dot < 0.0)):
-            i = int(np.flatnonzero(straight & (dot < 0.0))[0])
-            raise ContourError(f"contour doubles back on itself at point {i}: not a simple polygon")
-        if not np.any(straight):
-            break
-        pts = pts[~straight]
-        if len(pts) < 3:
-            raise ContourError("contour is degenerate: fewer than 3 non-collinear vertices")
-    if np.any(sin_turn < 0.0):
-        i = int(np.flatnonzero(sin_turn < 0.0)[0])
-        raise ContourError(f"contour is not convex: reflex vertex at {pts[i].tolist()}")
-    total_turn = float(np.sum(signed_angle(e_in, e_out)))
-    if abs(total_turn - 2.0 * math.pi) > 1e-6:
-        raise ContourError(
-            f"contour is self-intersecting: it turns by {total_turn / (2 * math.pi):.3g} x 2 pi"
-        )
-    return pts
 
 
 def _edges(poly: np.ndarray, centre: np.ndarray):

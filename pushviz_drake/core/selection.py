@@ -15,11 +15,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from pushviz_drake.core.angles import motion_frame_axes
-from pushviz_drake.core.approach import edge_distances
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.core.direction import select_motion_direction
 from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.image_state import ImageState, image_state, lyapunov_value
+from pushviz_drake.core.polygon import face_normals, inward_normal
 from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints, pushing_points
 
 _ORIGIN = np.zeros(2)
@@ -98,18 +98,6 @@ def image_state_for(
     y_bar = map_direction(H, reference, y_O)
     y_bar_star = map_direction(H_target, reference, y_O)
     return image_state(G, G_star, y_bar, y_bar_star), y_bar, y_bar_star
-
-
-def face_normals(polygon: np.ndarray) -> np.ndarray:
-    """(n, 2) inward unit normals of the edges of a CCW convex polygon (edge i: i -> i+1)."""
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.column_stack([-edges[:, 1], edges[:, 0]])
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
-
-
-def inward_normal(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """Inward unit normal of the CCW convex polygon's edge nearest to ``point``."""
-    return face_normals(polygon)[int(np.argmin(edge_distances(polygon, point)))]
 
 
 def select_task(

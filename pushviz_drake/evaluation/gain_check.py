@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushviz_drake.core.approach import edge_distances
 from pushviz_drake.core.camera_model import plane_to_image_homography
 from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.polygon import edge_distances
 from pushviz_drake.core.stability_analysis import analyze_run
 from pushviz_drake.core.stability_bounds import AnalysisSettings, PlanarPose
 from pushviz_drake.core.stability_conditions import Condition, StabilityReport

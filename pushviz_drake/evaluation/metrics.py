@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 
-from pushviz_drake.core.approach import Phase, edge_distances
+from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.dubins import dubins_length
+from pushviz_drake.core.polygon import edge_distances
 
 #: A pushing robot whose body is further than this (m) from the object has lost contact.
 CONTACT_GAP = 0.01

@@ -38,6 +38,7 @@ import numpy as np
 
 from pushviz_drake.core.angles import pixel_to_image
 from pushviz_drake.core.homography import apply_homography, map_direction
+from pushviz_drake.core.polygon import signed_area
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.perception.markers import ARUCO_DICTIONARY, MarkerLayout
 
@@ -129,7 +130,7 @@ class MarkerDetector:
         for quad, marker_id in zip(corners, ids.reshape(-1), strict=True):
             quad = np.asarray(quad, dtype=float).reshape(4, 2)
             key = int(marker_id)
-            if key not in found or abs(_quad_area(quad)) > abs(_quad_area(found[key])):
+            if key not in found or abs(signed_area(quad)) > abs(signed_area(found[key])):
                 found[key] = quad
         if self._edges and found:
             keys = list(found)
@@ -274,20 +275,13 @@ def _to_grey(image: np.ndarray) -> np.ndarray:
     raise ValueError(f"expected an (H, W), (H, W, 3) or (H, W, 4) image, got {image.shape}")
 
 
-def _quad_area(quad: np.ndarray) -> float:
-    """Shoelace area of a (4, 2) quad, signed positive for CCW vertices in a y-up frame."""
-    x, y = quad[:, 0], quad[:, 1]
-    following = [1, 2, 3, 0]
-    return 0.5 * float(np.dot(x, y[following]) - np.dot(x[following], y))
-
-
 def _marker_area(quad_img: np.ndarray) -> float:
     """Image area (px^2) of a marker's image-frame corners; negative when mirrored.
 
     OpenCV's corner order runs clockwise in the marker's own y-up frame, so a marker seen
     from above is clockwise in the y-up image frame too.
     """
-    return -_quad_area(quad_img)
+    return -signed_area(quad_img)
 
 
 _DEFAULT_DETECTOR: MarkerDetector | None = None

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pushviz_drake.core.polygon import polygon_contains
+
 ARUCO_DICTIONARY = "DICT_4X4_50"
 
 #: Marker ids of the pushed object. Up to 8 markers.
@@ -60,18 +62,6 @@ class MarkerLayout:
 
     def corners_by_id(self) -> dict[int, np.ndarray]:
         return {m.marker_id: m.corners() for m in self.markers}
-
-
-def _polygon_contains(vertices: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """True for each point inside (or on) the CCW convex polygon ``vertices``."""
-    inside = np.ones(len(points), dtype=bool)
-    n = len(vertices)
-    for i in range(n):
-        a, b = vertices[i], vertices[(i + 1) % n]
-        edge = b - a
-        rel = points - a
-        inside &= edge[0] * rel[:, 1] - edge[1] * rel[:, 0] >= -1e-12
-    return inside
 
 
 def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> MarkerLayout:
@@ -112,7 +102,7 @@ def object_marker_layout(vertices: np.ndarray, *, max_markers: int = 4) -> Marke
                 >= side + 2.0 * margin
                 for o in placed
             )
-            if _polygon_contains(vertices, c + d).all() and apart:
+            if polygon_contains(vertices, c + d).all() and apart:
                 placed.append(m)
             if len(placed) == max_markers:
                 break

@@ -16,57 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
+from pushviz_drake.core.polygon import (
+    convex_hull_ccw,
+    polygon_area_centroid,
+    polygon_second_moments,
+)
 from pushviz_drake.perception.markers import MarkerLayout, object_marker_layout
 from pushviz_drake.scenario import ObjectConfig
 
 #: Colour of the object's side and bottom faces (the top is the white marker texture).
 OBJECT_SIDE_RGB = (0.72, 0.72, 0.68)
-
-
-def polygon_area_centroid(vertices: np.ndarray) -> tuple[float, np.ndarray]:
-    """Signed area (positive for CCW) and area centroid (2,) of a simple polygon (N, 2)."""
-    v = np.asarray(vertices, dtype=float)
-    w = np.roll(v, -1, axis=0)
-    cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
-    area = 0.5 * float(cross.sum())
-    if abs(area) < 1e-12:
-        raise ValueError("polygon has zero area")
-    centroid = ((v + w) * cross[:, None]).sum(axis=0) / (6.0 * area)
-    return area, centroid
-
-
-def polygon_second_moments(vertices: np.ndarray) -> tuple[float, float, float]:
-    """Area moments (∫x² dA, ∫y² dA, ∫xy dA) of a CCW polygon about the frame origin."""
-    v = np.asarray(vertices, dtype=float)
-    w = np.roll(v, -1, axis=0)
-    x0, y0, x1, y1 = v[:, 0], v[:, 1], w[:, 0], w[:, 1]
-    cross = x0 * y1 - x1 * y0
-    ixx = float((cross * (x0**2 + x0 * x1 + x1**2)).sum()) / 12.0
-    iyy = float((cross * (y0**2 + y0 * y1 + y1**2)).sum()) / 12.0
-    ixy = float((cross * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0)).sum()) / 24.0
-    return ixx, iyy, ixy
-
-
-def _convex_hull_ccw(points: np.ndarray) -> np.ndarray:
-    """Monotone-chain convex hull, CCW, no repeated or collinear points."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
-    if len(pts) < 3:
-        return np.array(pts)
-
-    def half(seq):
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while len(out) >= 2:
-                (ax, ay), (bx, by) = out[-2], out[-1]
-                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 1e-12:
-                    break
-                out.pop()
-            out.append(p)
-        return out
-
-    lower = half(pts)
-    upper = half(reversed(pts))
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def footprint_vertices(config: ObjectConfig) -> np.ndarray:
@@ -92,7 +51,7 @@ def footprint_vertices(config: ObjectConfig) -> np.ndarray:
     edges = np.roll(v, -1, axis=0) - v
     following = np.roll(edges, -1, axis=0)
     turns = edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]
-    hull = _convex_hull_ccw(v)
+    hull = convex_hull_ccw(v)
     hull_area = polygon_area_centroid(hull)[0] if len(hull) >= 3 else 0.0
     if (turns <= 1e-12).any() or len(hull) != len(v) or abs(hull_area - area) > 1e-9 * max(area, 1):
         raise ValueError("object.vertices: the footprint must be a simple convex polygon "

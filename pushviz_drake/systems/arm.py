@@ -9,14 +9,9 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pushviz_drake.core.angles import motion_frame_axes, rotate
-from pushviz_drake.core.approach import (
-    CONTACT_TOLERANCE,
-    Phase,
-    approach_targets,
-    assign_pushers,
-    inflate_polygon,
-)
+from pushviz_drake.core.approach import CONTACT_TOLERANCE, Phase, approach_targets, assign_pushers
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.polygon import inflate_polygon
 from pushviz_drake.core.pusher_kinematics import finger_tip_velocities
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures

@@ -14,7 +14,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
 from pushviz_drake.core.image_state import lyapunov_value
-from pushviz_drake.core.push_points import ContourError
+from pushviz_drake.core.polygon import ContourError
 from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures

@@ -13,11 +13,11 @@ from pushviz_drake.core.approach import (
     approach_command,
     approach_targets,
     assign_pushers,
-    inflate_polygon,
     must_yield,
     retreat_command,
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.polygon import inflate_polygon
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput

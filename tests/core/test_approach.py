@@ -14,15 +14,17 @@ from pushviz_drake.core.approach import (
     approach_command,
     approach_targets,
     assign_pushers,
-    edge_distances,
     escape_command,
-    inflate_polygon,
     path_length,
     plan_path_around,
-    point_in_polygon,
     retreat_command,
-    segment_hits_polygon,
     step_out_point,
+)
+from pushviz_drake.core.polygon import (
+    edge_distances,
+    inflate_polygon,
+    point_in_polygon,
+    segment_hits_polygon,
 )
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])

@@ -9,12 +9,11 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from pushviz_drake.core.angles import rotate, signed_angle
+from pushviz_drake.core.polygon import ContourError, convex_polygon
 from pushviz_drake.core.push_points import (
-    ContourError,
     NoPushingRegionError,
     PushPoints,
     beta_profile,
-    convex_polygon,
     pushing_points,
 )
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.control_law import Gains
-from pushviz_drake.core.selection import face_normals, select_task, servo_geometry
+from pushviz_drake.core.polygon import face_normals
+from pushviz_drake.core.selection import select_task, servo_geometry
 from pushviz_drake.core.unicycle import pose_matrix
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
+from pushviz_drake.core.polygon import polygon_area_centroid
 from pushviz_drake.perception.markers import object_marker_layout
 from pushviz_drake.scenario import ObjectConfig
 from pushviz_drake.scene.object_model import (
     footprint_vertices,
     object_layout,
     object_mesh_path,
-    polygon_area_centroid,
     prism_inertia,
 )
 

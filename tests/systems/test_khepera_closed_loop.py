@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pushviz_drake.core.approach import Phase, point_in_polygon
+from pushviz_drake.core.approach import Phase
+from pushviz_drake.core.polygon import point_in_polygon
 from pushviz_drake.diagram import run_scenario
 from pushviz_drake.scenario import Pose2d, load_scenario
 
