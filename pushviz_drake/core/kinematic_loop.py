@@ -11,7 +11,9 @@ world speed is a fixed gain ``speed_scale`` (m/s per px/s), as on the real robot
 Direction selection (Sec. 4) happens once at the start: select_alpha on the measured phi_bar
 gives alpha_bar, hence an image direction y, which is carried back to a body-fixed direction
 through the (start-pose) homography. Under perspective phi_bar itself depends on y_O,
-so this is iterated a few times (a fixed point of phi_bar -> alpha_bar -> y_O).
+so this is iterated a few times (a fixed point of phi_bar -> alpha_bar -> y_O; the fixed-point
+search of :func:`~pushviz_drake.core.direction.select_motion_direction`). The motion itself is
+:func:`~pushviz_drake.core.unicycle.simulate_unicycle` (exact arcs).
 """
 
 from __future__ import annotations
