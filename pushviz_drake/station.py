@@ -135,7 +135,7 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     The object (initial and target pose) must be fully in the camera's image, and the robot
     kind's start checks must pass (:meth:`~pushviz_drake.robots.base.RobotKind.check_start`).
     """
-    from pushviz_drake.core.kinematic_loop import pose_matrix  # noqa: PLC0415
+    from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
     camera = pinhole_camera(scenario)
     o = scenario.object

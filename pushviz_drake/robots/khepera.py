@@ -119,8 +119,8 @@ class Khepera(RobotKind):
     def check_start(self, scenario: Scenario, footprint: np.ndarray, camera) -> None:
         """Each robot fully in the image at its start and not overlapping the object's
         initial pose (with 1 cm to spare)."""
-        from pushviz_drake.core.approach import edge_distances, point_in_polygon  # noqa: PLC0415
-        from pushviz_drake.core.kinematic_loop import pose_matrix  # noqa: PLC0415
+        from pushviz_drake.core.polygon import edge_distances, point_in_polygon  # noqa: PLC0415
+        from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
         o, p = scenario.object, scenario.pushers
         ring = p.radius * np.array(

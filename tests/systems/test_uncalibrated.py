@@ -1,20 +1,23 @@
 """The controller side never reads the camera model, a pose, or the plant.
 
-Two checks: what the controller-side modules import (statically), and where the inputs of
-the controller-side systems come from in the built diagram (only image features and each
-other's outputs).
+Three checks: what the controller-side modules import (statically), where the inputs of the
+controller half come from in the built diagram (the camera port and the robots' own feedback; inside,
+features and each other), and that the controller half is built from a blinded scenario.
 """
 
 from __future__ import annotations
 
 import ast
 import inspect
+import math
 from pathlib import Path
 
 import pytest
 
 import pushviz_drake
 from pushviz_drake.diagram import build_diagram
+from pushviz_drake.robots import robot_kind
+from pushviz_drake.scenario import without_ground_truth
 from pushviz_drake.scenario_io import load_scenario
 
 PACKAGE = Path(pushviz_drake.__file__).resolve().parent
@@ -23,6 +26,7 @@ CONTROLLER_SIDE = [
     "systems/controller.py",
     "systems/khepera.py",
     "systems/arm.py",
+    "systems/push_phases.py",
     "core/selection.py",
     "core/approach.py",
     "core/stall.py",
@@ -79,27 +83,58 @@ def test_controller_side_constructors_take_no_camera_or_pose():
         assert not suspicious, f"{cls.__name__} takes {suspicious}"
 
 
-@pytest.mark.parametrize("mode", ["projected", "rendered"])
-def test_controller_side_inputs_come_only_from_features_and_each_other(mode):
-    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+@pytest.mark.parametrize(
+    ("example", "mode"),
+    [("khepera_fig12.yaml", "projected"), ("khepera_fig12.yaml", "rendered"),
+     ("dual_arm_fig15.yaml", "projected")],
+)
+def test_the_controller_half_sees_only_the_camera_port_and_the_robots_own_feedback(example, mode):
+    """The controller Diagram's only inputs are the camera port and the robot kind's feedback
+    (an arm's own IK status); in the wired diagram they come from the station's camera and
+    driver outputs, never from its ground-truth ports; inside, the selector, servo and
+    adapter are fed by the feature source and by each other only."""
+    scenario = load_scenario(EXAMPLES / example)
     scenario.mode = mode
     built = build_diagram(scenario)
-    controller_side = {built.selector, built.controller, built.adapter}
-    allowed = controller_side | {built.feature_source}
+    kind = robot_kind(scenario)
+    controller = built.controller.diagram
+    camera = "camera.rgb_image" if mode == "rendered" else "camera.marker_corners"
+    inputs = [controller.get_input_port(i).get_name()
+              for i in range(controller.num_input_ports())]
+    assert sorted(inputs) == sorted([camera, *kind.feedback_ports])
+    station = built.station.diagram
+    for (source, source_port), (sink, port) in _connections(built.diagram):
+        if sink is controller:
+            assert source is station and source_port == port, f"{port} fed by {source_port}"
+            assert not source_port.startswith(("ground_truth", "evaluation")), source_port
+    c = built.controller
+    inside = {c.selector, c.servo, c.adapter}
     fed = 0
-    for (source, _), (sink, port) in _connections(built.diagram):
-        if sink in controller_side:
+    for (source, _), (sink, port) in _connections(controller):
+        if sink in inside:
             fed += 1
-            assert source in allowed, f"{sink.get_name()}.{port} fed by {source.get_name()}"
+            assert source in inside | {c.feature_source}, f"{sink.get_name()}.{port}"
     # features x3, selection x2, servo, reselect.
     assert fed == 7
     if mode == "rendered":
         # The features themselves come from pixels only: the extractor's one input is the image.
-        inputs = [
-            built.feature_source.get_input_port(i).get_name()
-            for i in range(built.feature_source.num_input_ports())
-        ]
-        assert inputs == ["color_image"]
+        source = c.feature_source
+        assert [source.get_input_port(i).get_name()
+                for i in range(source.num_input_ports())] == ["color_image"]
+
+
+def test_the_controller_is_built_from_a_scenario_without_ground_truth():
+    """MakePushController blinds its scenario first: the poses and every camera field but the
+    image size and frame rate are NaN in what it sees."""
+    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+    blind = without_ground_truth(scenario)
+    for pose in (blind.object.initial_pose, blind.object.target_pose):
+        assert all(math.isnan(v) for v in (pose.x, pose.y, pose.yaw_deg))
+    c = blind.camera
+    assert all(math.isnan(v) for v in (*c.position, *c.look_at, c.roll_deg, c.fx, c.fy,
+                                       c.cx, c.cy, c.fov_y_deg))
+    assert (c.width, c.height, c.rate_hz) == (1280, 960, 10.0)
+    assert scenario.camera.position == [0.0, -1.1, 1.1]  # the original is untouched
 
 
 def _connections(diagram):
@@ -109,28 +144,3 @@ def _connections(diagram):
             (source, source.get_output_port(int(output_index)).get_name()),
             (sink, sink.get_input_port(int(input_index)).get_name()),
         )
-
-
-def test_dual_arm_controller_side_sees_features_and_its_own_joints_only():
-    """The arm adapter is fed by the features, the selector, the servo and the arms' IK
-    statuses; each arm's IK by the adapter and its own arm's joint state (proprioception)."""
-    scenario = load_scenario(EXAMPLES / "dual_arm_fig15.yaml")
-    scenario.mode = "projected"
-    built = build_diagram(scenario)
-    controller_side = {built.selector, built.controller, built.adapter, *built.arm_iks}
-    allowed = controller_side | {built.feature_source}
-    plant = built.scene.plant
-    arm_state_ports = {
-        plant.get_state_output_port(instance).get_name() for instance in built.scene.arm_instances
-    }
-    fed = 0
-    for (source, source_port), (sink, port) in _connections(built.diagram):
-        if sink not in controller_side:
-            continue
-        fed += 1
-        if sink in built.arm_iks and port == "arm_state":
-            assert source is plant and source_port in arm_state_ports
-            continue
-        assert source in allowed, f"{sink.get_name()}.{port} fed by {source.get_name()}"
-    # As the Khepera's 7, plus 2 arm statuses, plus 2 x (tip command, arm state).
-    assert fed == 13
