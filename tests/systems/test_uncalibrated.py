@@ -1,8 +1,9 @@
 """The controller side never reads the camera model, a pose, or the plant.
 
 Three checks: what the controller-side modules import (statically), where the inputs of the
-controller half come from in the built diagram (the camera port and the robots' own feedback; inside,
-features and each other), and that the controller half is built from a blinded scenario.
+controller half come from in the built diagram (the camera port and the robots' own feedback;
+inside, features and each other), and that the controller half is built from a blinded
+scenario.
 """
 
 from __future__ import annotations
