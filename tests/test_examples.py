@@ -71,13 +71,20 @@ def test_the_hand_built_dual_arm_diagram_runs(capsys):
     assert rho == pytest.approx(127.0, abs=2.0)  # the paper's initial image state
 
 
-def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(tmp_path, capsys):
+def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(
+    tmp_path, capsys, saved_figures
+):
     spec = importlib.util.spec_from_file_location("paper_fig7", EXAMPLES / "paper_fig7.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     out = tmp_path / "fig7.png"
     results = module.main(["--out", str(out)])
-    assert out.stat().st_size > 20_000
+    # Each panel of the figure draws its run's object path.
+    (figure,) = saved_figures
+    for (row, column), r in results.items():
+        (path,) = [line for line in figure.axes[2 * row + column].get_lines()
+                   if line.get_label() == "object centre"]
+        np.testing.assert_array_equal(path.get_xydata(), r.poses[:, :2])
     printed = capsys.readouterr().out
     assert printed.count("converged") >= 5 and "Dubins" in printed
     # Rows (a) and (b), the chosen direction, park from 0 and 90 deg, in either camera.

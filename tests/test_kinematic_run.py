@@ -4,6 +4,7 @@ the path is close to the Dubins bound, and a run repeats bit for bit."""
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pushviz_drake.diagram import run_scenario
@@ -17,6 +18,8 @@ PATH_RATIO_LIMIT = 1.2
 def _kinematic(name):
     scenario = load_scenario(EXAMPLES / f"{name}.yaml")
     scenario.mode = "kinematic"
+    # One forward leg, as the paper: the path is judged against the forward-only (Dubins) bound.
+    scenario.controller.planner = "paper"
     return run_scenario(scenario)
 
 
@@ -31,7 +34,11 @@ def test_paper_experiments_park_in_kinematic_mode(name):
     # much longer.
     assert 1.0 - 1e-3 < m["path_ratio"] < PATH_RATIO_LIMIT
     assert m["contact_loss_s"] == 0.0
-    assert result.pusher_poses.shape == (len(result.times), 2, 3)
+    # No robots are simulated: both are drawn at their contacts, carried rigidly with the
+    # object, outside its footprint.
+    gaps = np.linalg.norm(result.pusher_poses[:, :, :2] - result.object_poses[:, None, :2], axis=2)
+    assert np.ptp(gaps, axis=0).max() < 1e-9
+    assert gaps.min() > 0.5 * min(result.scenario.object.size) + result.scenario.pushers.radius
 
 
 def test_kinematic_runs_repeat_bit_for_bit():

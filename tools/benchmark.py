@@ -13,6 +13,9 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
   median of several runs, see ``RUN_REPEATS``);
 - batch throughput: scenarios per minute of ``pushviz bench`` in each mode with 1 and 2
   workers (the paper-like suite's first scenarios), and each worker's peak memory;
+- the scene alone: render time of a 1280 x 960 frame (the object moved every frame), and the
+  physics' speed (simulated / wall and / CPU seconds) of a straight two-robot push and of bodies
+  at rest, without camera or controller;
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
   mode with 2 workers (10-15 minutes; ``--keep DIR`` keeps its results and summary figure).
 
@@ -202,6 +205,65 @@ def batch_timing(
     }
 
 
+def render_timing(frames: int = 10) -> dict:
+    """Wall and CPU ms per rendered 1280 x 960 frame of the Fig. 12 scene, the object moved
+    before every frame (after one warm-up frame: texture upload, pipeline set-up)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pushviz_drake.scenario import load_scenario
+    from pushviz_drake.scene.builder import add_push_scene, set_initial_state, set_object_pose
+
+    scenario = load_scenario(SCENARIO)
+    scenario.camera.width, scenario.camera.height = 1280, 960
+    builder = DiagramBuilder()
+    scene = add_push_scene(builder, scenario, camera=True)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = scene.plant.GetMyMutableContextFromRoot(context)
+    set_initial_state(scene.plant, plant_context, scenario)
+    sensor_context = scene.camera.GetMyContextFromRoot(context)
+    port = scene.camera.color_image_output_port()
+    port.Eval(sensor_context)
+    start, cpu_start = time.perf_counter(), time.process_time()
+    for k in range(frames):
+        set_object_pose(scene.plant, plant_context, x=0.01 * (k + 1), y=0.0, yaw=0.02 * k)
+        port.Eval(sensor_context)
+    return dict(frames=frames, wall_ms=1e3 * (time.perf_counter() - start) / frames,
+                cpu_ms=1e3 * (time.process_time() - cpu_start) / frames)
+
+
+def physics_timing(case: str, duration: float) -> dict:
+    """Simulated seconds per wall and per CPU second of the plant alone (no camera, no
+    controller): ``push``, two robots driving into the default box at 0.1 m/s, or ``rest``."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from pushviz_drake.scenario import Pose2d, Scenario
+    from pushviz_drake.scene.builder import add_push_scene, set_initial_state
+
+    scenario = Scenario()
+    wheel = 0.0
+    if case == "push":
+        y0 = -0.5 * scenario.object.size[1] - scenario.pushers.radius - 0.01
+        scenario.pushers.left_start = Pose2d(-0.25, y0, 90.0)
+        scenario.pushers.right_start = Pose2d(0.25, y0, 90.0)
+        wheel = 0.1 / scenario.pushers.wheel_radius
+    builder = DiagramBuilder()
+    scene = add_push_scene(builder, scenario, camera=False)
+    source = builder.AddSystem(ConstantVectorSource(np.full(2, wheel)))
+    for port in scene.wheel_speed_ports:
+        builder.Connect(source.get_output_port(), port)
+    simulator = Simulator(builder.Build())
+    plant_context = scene.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    set_initial_state(scene.plant, plant_context, scenario)
+    simulator.Initialize()
+    start, cpu_start = time.perf_counter(), time.process_time()
+    simulator.AdvanceTo(duration)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return dict(case=case, sim=duration, per_wall=duration / wall, per_cpu=duration / cpu)
+
+
 def _machine() -> str:
     cpu = platform.processor() or platform.machine()
     try:
@@ -249,6 +311,9 @@ def main(argv=None) -> int:
     for width, height in ((640, 480), (1024, 768), (1280, 960)):
         print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
         rows.append(frame_timings(width, height, args.frames))
+    print("timing the scene alone: rendering and physics ...", file=sys.stderr)
+    render = render_timing()
+    physics = [physics_timing("push", 3.0), physics_timing("rest", 2.0)]
 
     lines = [
         "# Benchmarks",
@@ -273,6 +338,22 @@ def main(argv=None) -> int:
     lines += [
         "",
         "Target: features + control under 10 ms per 1280 x 960 frame.",
+        "",
+        "## The scene alone: rendering and physics",
+        "",
+        f"Rendering a 1280 x 960 frame of the Fig. 12 scene, the object moved before each of "
+        f"{render['frames']} frames: {render['wall_ms']:.1f} ms wall, {render['cpu_ms']:.1f} ms "
+        "CPU per frame.",
+        "",
+        "| plant alone (no camera, no controller) | simulated (s) | simulated s / wall s "
+        "| simulated s / CPU s |",
+        "|---|---|---|---|",
+    ]
+    labels = {"push": "two robots push the box straight at 0.1 m/s", "rest": "bodies at rest"}
+    for p in physics:
+        lines.append(f"| {labels[p['case']]} | {p['sim']:.1f} | {p['per_wall']:.2f} "
+                     f"| {p['per_cpu']:.2f} |")
+    lines += [
         "",
         "## Full runs (examples/khepera_fig12.yaml, each mode in a fresh process)",
         "",

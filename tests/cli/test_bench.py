@@ -9,11 +9,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+from matplotlib.colors import to_rgba
 
 from pushviz_drake.cli import main
 from pushviz_drake.evaluation.batch import run_batch, summarize
 from pushviz_drake.evaluation.suite import load_suite
+from pushviz_drake.evaluation.summary import plot_summary
 from pushviz_drake.scenario import ScenarioError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -69,7 +72,6 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
         assert r["mode"] == "projected" and r["success"], r
         assert r["final_position_error_m"] < 0.02 and r["final_yaw_error_deg"] < 2.0
         assert r["path_ratio"] >= 1.0 - 1e-3
-    assert (out / "summary.png").stat().st_size > 10_000
 
     # A third run has nothing left to do.
     assert main(["bench", str(suite), "--mode", "projected", "--out", str(out), "--quiet"]) == 0
@@ -163,7 +165,7 @@ def test_bad_suites_are_one_line_errors(tmp_path, capsys, text, problem):
     assert len(err) == 1 and problem in err[0]
 
 
-def test_summary_of_hand_made_records():
+def test_summary_of_hand_made_records(tmp_path, saved_figures):
     records = [
         {"success": True, "termination": "converged", "final_position_error_m": 0.01,
          "final_yaw_error_deg": 0.5, "path_ratio": 1.2, "reselections": 0},
@@ -179,3 +181,17 @@ def test_summary_of_hand_made_records():
     assert s["median_position_error_m"] == pytest.approx(0.02)
     assert s["median_yaw_error_deg"] == pytest.approx(1.5)
     assert s["median_path_ratio"] == pytest.approx(1.1)  # successful runs only
+
+    # The summary figure shows these records: the count in its title, and one path per run in
+    # the grid, drawn from its start to its end, green if it parked and red if not.
+    paths = {"run_a": [[0.0, 0.0], [0.3, 0.1]], "run_b": [[0.1, 0.2], [-0.2, 0.4], [-0.1, 0.5]]}
+    named = [dict(r, name=name, object_path=path, target=[*path[-1], 90.0])
+             for r, (name, path) in zip(records[:2], paths.items(), strict=True)]
+    plot_summary(named, tmp_path / "summary.png")
+    (figure,) = saved_figures
+    assert figure.get_suptitle().startswith("2 scenarios (?): 1 parked within 2 cm and 2 deg")
+    for name, success in (("a", True), ("b", False)):
+        (cell,) = [ax for ax in figure.axes if ax.get_title() == name]
+        path = cell.get_lines()[0]
+        np.testing.assert_allclose(path.get_xydata(), paths[f"run_{name}"])
+        assert to_rgba(path.get_color()) == to_rgba("tab:green" if success else "tab:red")

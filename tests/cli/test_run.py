@@ -13,6 +13,9 @@ from pushviz_drake.cli import main
 from pushviz_drake.scenario import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: examples/khepera_fig12.yaml's start: the object's centre and the two robots' (m).
+START_OBJECT_XY = (-0.35, 0.2)
+START_PUSHERS_XY = ((-0.85, 0.3), (-0.85, 0.0))
 JSON_KEYS = {
     "success", "final_position_error_m", "final_yaw_error_deg", "converged_time_s",
     "object_path_length_m", "sim_time_s", "wall_time_s", "frames",
@@ -27,7 +30,7 @@ def test_example_scenarios_load(path):
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("mode", ["projected", "rendered"])
-def test_run_writes_json_and_plot(tmp_path, mode):
+def test_run_writes_json_and_plot(tmp_path, mode, saved_figures):
     """Rendered, the figure also shows the target and first images (``pushviz demo``'s run)."""
     text = (EXAMPLES / "khepera_fig12.yaml").read_text()
     text = text.replace("mode: rendered", f"mode: {mode}")
@@ -42,11 +45,22 @@ def test_run_writes_json_and_plot(tmp_path, mode):
     assert result["sim_time_s"] == pytest.approx(3.0)
     assert result["frames"] == 31  # 10 Hz from t = 0 to 3 s
     assert result["success"] is False
-    import matplotlib.image as mpimg
-
-    image = mpimg.imread(out_png)
-    assert image.shape[0] > 500 and image.shape[1] > 800
-    assert len(np.unique(image.reshape(-1, image.shape[-1])[:, :3], axis=0)) > 100
+    # The figure shows this run: the paths from the scenario's start poses, the final error of
+    # the JSON, and (rendered) the target and first images, which differ where the box moved.
+    (figure,) = saved_figures
+    axes = {ax.get_title(): ax for ax in figure.axes}
+    (paths,) = [ax for title, ax in axes.items() if title.startswith("paths:")]
+    assert f"final error {100 * result['final_position_error_m']:.1f} cm" in paths.get_title()
+    lines = {line.get_label(): line.get_xydata() for line in paths.get_lines()}
+    np.testing.assert_allclose(lines["object G"][0], START_OBJECT_XY, atol=0.005)
+    np.testing.assert_allclose(lines["pusher 0"][0], START_PUSHERS_XY[0], atol=0.01)
+    np.testing.assert_allclose(lines["pusher 1"][0], START_PUSHERS_XY[1], atol=0.01)
+    target_shown, first_shown = (axes[t].get_images() for t in ("target image", "initial image"))
+    assert bool(target_shown) == (mode == "rendered")  # projected mode renders no target image
+    if mode == "rendered":
+        target, first = (np.asarray(i[0].get_array(), dtype=float) for i in (target_shown,
+                                                                             first_shown))
+        assert np.abs(target - first).max(axis=-1).mean() > 1.0
 
 
 def test_bad_scenario_is_a_one_line_error(tmp_path, capsys):

@@ -1,7 +1,7 @@
-"""Physics of the push scene: a straight two-robot push, and rest without drift."""
+"""Physics of the push scene: a straight two-robot push, and rest without drift. (Its speed is
+measured by ``tools/benchmark.py``.)"""
 
 import math
-import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -42,27 +42,19 @@ def _simulate(scenario, wheel_speeds, duration):
     plant_context = scene.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     set_initial_state(scene.plant, plant_context, scenario)
     simulator.Initialize()
-    start, cpu_start = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - start
-    cpu = time.process_time() - cpu_start
-    speed = f"{duration / wall:.2f} sim s / wall s ({duration / cpu:.2f} / CPU s)"
-    return scene, plant_context, speed
+    return scene, plant_context
 
 
-def test_two_pushers_push_the_box_straight(capsys):
+def test_two_pushers_push_the_box_straight():
     s = Scenario()  # box 0.8 x 0.4 at the origin, yaw 0: its rear face is y = -0.2
     y0 = -0.5 * s.object.size[1] - s.pushers.radius - GAP
     s.pushers.left_start = Pose2d(-0.25, y0, 90.0)
     s.pushers.right_start = Pose2d(0.25, y0, 90.0)
     w = PUSH_SPEED / s.pushers.wheel_radius
-    scene, plant_context, speed = _simulate(s, [w, w], PUSH_DURATION)
+    scene, plant_context = _simulate(s, [w, w], PUSH_DURATION)
     x, y, yaw = object_pose_2d(scene.plant, plant_context)
     expected = PUSH_SPEED * PUSH_DURATION - GAP
-    with capsys.disabled():
-        print(f"\n[measured] straight push: forward {y:.5f} m (expected {expected:.5f}), "
-              f"lateral {x:.2e} m, yaw {math.degrees(yaw):.2e} deg; "
-              f"physics {speed}")
     assert abs(y - expected) < FORWARD_TOLERANCE
     assert abs(x) < LATERAL_TOLERANCE
     assert abs(yaw) < YAW_TOLERANCE
@@ -72,12 +64,10 @@ def test_two_pushers_push_the_box_straight(capsys):
         assert abs(pusher[2] - math.pi / 2) < YAW_TOLERANCE
 
 
-def test_bodies_at_rest_stay_at_rest(capsys):
+def test_bodies_at_rest_stay_at_rest():
     s = Scenario()
     s.object.initial_pose = Pose2d(0.1, 0.05, 30.0)
-    scene, plant_context, speed = _simulate(s, [0.0, 0.0], REST_DURATION)
-    with capsys.disabled():
-        print(f"\n[measured] rest: physics {speed}")
+    scene, plant_context = _simulate(s, [0.0, 0.0], REST_DURATION)
     x, y, yaw = object_pose_2d(scene.plant, plant_context)
     assert np.allclose([x, y, yaw], [0.1, 0.05, math.radians(30.0)], atol=REST_TOLERANCE)
     z = scene.plant.EvalBodyPoseInWorld(plant_context, scene.object_body).translation()[2]

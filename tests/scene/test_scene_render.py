@@ -1,7 +1,6 @@
 """Rendered frames show every marker where the pinhole model says it is."""
 
 import math
-import time
 
 import cv2
 import numpy as np
@@ -83,8 +82,9 @@ def test_target_image_has_no_pushers():
     assert set(found) == set(OBJECT_MARKER_IDS[:4])
 
 
-def test_render_time_per_frame(capsys):
-    """Measured, not asserted: render time of a 1280 x 960 frame (object moved every frame)."""
+def test_every_frame_is_rendered_again_after_the_object_moves():
+    """Moving the object changes the next image (no stale frame). Render time per frame is
+    measured by ``tools/benchmark.py``."""
     s = _scenario()
     builder = DiagramBuilder()
     scene = add_push_scene(builder, s, camera=True)
@@ -94,16 +94,9 @@ def test_render_time_per_frame(capsys):
     set_initial_state(scene.plant, plant_context, s)
     sensor_context = scene.camera.GetMyContextFromRoot(context)
     port = scene.camera.color_image_output_port()
-    port.Eval(sensor_context)  # warm-up (texture upload, pipeline set-up)
-    frames = 10
+    frames = 4
     checksums = []
-    start, cpu_start = time.perf_counter(), time.process_time()
     for k in range(frames):
         set_object_pose(scene.plant, plant_context, x=0.01 * (k + 1), y=0.0, yaw=0.02 * k)
         checksums.append(int(port.Eval(sensor_context).data.sum()))
-    per_frame = (time.perf_counter() - start) / frames
-    cpu_per_frame = (time.process_time() - cpu_start) / frames
-    with capsys.disabled():
-        print(f"\n[measured] render 1280x960: {1e3 * per_frame:.1f} ms/frame wall, "
-              f"{1e3 * cpu_per_frame:.1f} ms/frame CPU")
     assert len(set(checksums)) == frames  # every frame was really re-rendered

@@ -14,6 +14,9 @@ from pushviz_drake.scenario import load_scenario
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 #: Rendered runs take about 1 s of wall time per simulated second on 2 cores.
 RENDERED_TIMEOUT = 300
+#: The leg logic whose stall recovery the re-selection tests count: the paper's one leg,
+#: re-chosen from the current image after each stall.
+SINGLE_LEG = "paper"
 
 
 def _fig12(mode="projected", **faults):
@@ -97,6 +100,7 @@ def test_a_robot_knocked_off_the_box_gets_back_and_the_box_is_parked():
 @pytest.mark.timeout(250)
 def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
     scenario = _fig12(pusher_friction=0.4)  # the controller plans with 0.6
+    scenario.controller.planner = SINGLE_LEG
     scenario.duration = 150.0
     result = run_scenario(scenario)
     _assert_parks(result)
@@ -108,6 +112,7 @@ def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
 def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
     # 7 kg on mu = 0.3 needs 21 N; the two robots give at most 16 N.
     scenario = _fig12()
+    scenario.controller.planner = SINGLE_LEG
     scenario.object.mass = 7.0
     scenario.duration = 120.0
     result = run_scenario(scenario)

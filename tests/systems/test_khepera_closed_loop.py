@@ -24,6 +24,11 @@ APPROACH_TIME_LIMIT = 12.0
 PATH_RATIO_LIMIT = 1.3
 #: Rendered runs take about 1.4 s of wall time per simulated second on 2 cores.
 RENDERED_TIMEOUT = 300
+#: The leg logic the starts below were measured with: the paper's one leg (direction and points
+#: chosen once, re-chosen only after a stall). Their expected outcomes (a path within
+#: PATH_RATIO_LIMIT of the straight line, the >= 90 deg turns crossing the table, the plain
+#: law's stall) are that mode's, so they name it rather than take the default.
+SINGLE_LEG = "paper"
 
 _CACHE: dict = {}
 
@@ -80,6 +85,7 @@ def _start(name: str, initial=None, target=None, left=None, right=None, mode="pr
     scenario = copy.deepcopy(_paper("khepera_fig12"))
     scenario.name = name
     scenario.mode = mode
+    scenario.controller.planner = SINGLE_LEG
     if name in WHOLE_TABLE_STARTS:
         scenario.camera = dataclasses.replace(scenario.camera, **WHOLE_TABLE)
     scenario.object.initial_pose = Pose2d(*initial)
@@ -168,6 +174,7 @@ def _stalling_start(max_reselections: int):
     scenario.pushers.left_start = Pose2d(-0.85, 0.35, 0.0)
     scenario.pushers.right_start = Pose2d(-0.85, 0.0, 0.0)
     scenario.controller.max_reselections = max_reselections
+    scenario.controller.planner = SINGLE_LEG
     return scenario
 
 

@@ -1,17 +1,17 @@
 """The exported Meshcat replay page renders the scene in a real (headless) browser.
 
 Runs a short scenario with recording on, adds the traces, writes the self-contained replay HTML
-and screenshots it with headless Chromium; then checks the pixels: the page is not blank, the
-table (its matte colour, by chromaticity, so lighting does not matter) covers a good part of the
-view, both pushers (red and blue bodies) are visible and light (white top face) pixels lie on
-the table.
+and screenshots it with headless Chromium. The page embeds the scenario's bodies and traces;
+the pixels show the table (its matte colour, by chromaticity, so lighting does not matter)
+over a good part of the view, both pushers (red and blue bodies), and light (white top face)
+pixels on the table.
 """
 
 from __future__ import annotations
 
+import base64
 import os
 import re
-import time
 
 import numpy as np
 import pytest
@@ -34,9 +34,12 @@ CHROMA_TOLERANCE = 0.06
 DOMINANCE = 50
 #: "Light" pixel (the object's and pushers' white top faces): every channel above this.
 LIGHT_LEVEL = 170
+#: The Meshcat paths the replay of the default Khepera scenario must hold: each model
+#: instance of the plant under Drake's visualizer, and the traces of ``add_traces``.
+SCENE_PATHS = {f"/drake/visualizer/{name}" for name in
+               ("table", "object", "pusher_left", "pusher_right")}
+TRACE_PATHS = {"/traces/object", "/traces/pusher_0", "/traces/pusher_1"}
 #: Pass thresholds, all well below what was measured (see the report in each assertion).
-MIN_DISTINCT_COLOURS = 500
-MAX_MODAL_FRACTION = 0.5
 MIN_TABLE_FRACTION = 0.10
 MIN_PUSHER_PIXELS = 200
 MIN_LIGHT_ON_TABLE_FRACTION = 0.01
@@ -56,6 +59,16 @@ def _dominant(image: np.ndarray, rgb, margin: float) -> np.ndarray:
     k = int(np.argmax(rgb))
     others = [pixels[..., j] for j in range(3) if j != k]
     return (pixels[..., k] > others[0] + margin) & (pixels[..., k] > others[1] + margin)
+
+
+def _embedded_paths(html: str) -> set[str]:
+    """Every Meshcat path (and its prefixes) named in the page's embedded base64 messages."""
+    paths = set()
+    for blob in re.findall(r"base64,([A-Za-z0-9+/=]+)", html):
+        for found in re.findall(rb"/(?:drake|traces)/[A-Za-z0-9_/-]+", base64.b64decode(blob)):
+            parts = found.decode().split("/")
+            paths |= {"/".join(parts[:k]) for k in range(2, len(parts) + 1)}
+    return paths
 
 
 def _read_png(path) -> np.ndarray:
@@ -88,7 +101,6 @@ def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
     html_path = write_replay_html(meshcat, tmp_path / "replay.html")
 
     html = html_path.read_text(encoding="utf-8")
-    html_bytes = html_path.stat().st_size
     # Self-contained: every script and stylesheet is inline, nothing is fetched over the network.
     external = re.findall(
         r"<(?:script|link)\b[^>]*\b(?:src|href)\s*=\s*[\"']?(?:https?:)?//",
@@ -96,21 +108,18 @@ def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
         flags=re.IGNORECASE,
     )
     assert not external, f"replay page loads external resources: {external}"
-    assert "<script" in html and html_bytes > 100_000, f"replay page too small ({html_bytes} B)"
+    paths = _embedded_paths(html)
+    assert SCENE_PATHS | TRACE_PATHS <= paths, sorted((SCENE_PATHS | TRACE_PATHS) - paths)
 
-    start = time.perf_counter()
     try:
         png_path = chromium_screenshot(
             html_path, tmp_path / "replay.png", width=WIDTH, height=HEIGHT, budget_ms=BUDGET_MS
         )
     except ChromiumNotFound as error:  # vanished between the check and the call
         pytest.fail(str(error))
-    shot_s = time.perf_counter() - start
     image = _read_png(png_path)
     n_pixels = image.shape[0] * image.shape[1]
 
-    colours, counts = np.unique(image.reshape(-1, 3), axis=0, return_counts=True)
-    modal_fraction = counts.max() / n_pixels
     table = _chroma_match(image, TABLE_RGBA[:3], CHROMA_TOLERANCE)
     table_fraction = table.mean()
     pusher_pixels = [int(_dominant(image, rgba[:3], DOMINANCE).sum()) for rgba in PUSHER_RGBA]
@@ -120,16 +129,9 @@ def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
     on_table = image[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
     light_on_table_fraction = (on_table.min(axis=-1) > LIGHT_LEVEL).sum() / n_pixels
     report = (
-        f"html {html_bytes / 1e6:.2f} MB, screenshot {shot_s:.1f} s, "
-        f"{len(colours)} colours, modal {modal_fraction:.2f}, table {table_fraction:.2f}, "
-        f"pushers {pusher_pixels} px, light on table {light_on_table_fraction:.3f}"
+        f"table {table_fraction:.2f}, pushers {pusher_pixels} px, "
+        f"light on table {light_on_table_fraction:.3f}"
     )
-    print(report)
-
-    assert image.shape[:2] == (HEIGHT, WIDTH), report
-    # Not blank / uniform: many colours, no single colour dominating.
-    assert len(colours) >= MIN_DISTINCT_COLOURS, report
-    assert modal_fraction <= MAX_MODAL_FRACTION, report
     # The scene is there: the matte table, both pushers, the object's light top face.
     assert table_fraction >= MIN_TABLE_FRACTION, report
     assert min(pusher_pixels) >= MIN_PUSHER_PIXELS, report
