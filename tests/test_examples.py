@@ -24,7 +24,7 @@ def test_there_are_the_three_paper_scenarios():
     assert {p.stem for p in SCENARIOS} >= {"khepera_fig12", "khepera_fig13", "khepera_fig14"}
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_example_scenario_runs(path):
     scenario = load_scenario(path)
@@ -40,7 +40,7 @@ def test_example_scenario_runs(path):
     assert moved > 0.01
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     spec = importlib.util.spec_from_file_location("build_by_hand", EXAMPLES / "build_by_hand.py")
     module = importlib.util.module_from_spec(spec)
@@ -58,7 +58,7 @@ def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     assert rho_by_hand == pytest.approx(rho, abs=0.05)
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 def test_the_hand_built_dual_arm_diagram_runs(capsys):
     path = EXAMPLES / "build_dual_arm_by_hand.py"
     spec = importlib.util.spec_from_file_location("build_dual_arm_by_hand", path)

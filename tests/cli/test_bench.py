@@ -33,6 +33,19 @@ def _results(out):
     return sorted((out / "results").glob("*.json"))
 
 
+#: How long to wait (s) for the runner's first result: generous, a busy machine is only slower;
+#: the wait ends as soon as the file is there.
+RESULT_DEADLINE = 900
+
+
+def _wait_for_a_result(out, process):
+    """Poll until the first result file appears (or the runner exits)."""
+    deadline = time.monotonic() + RESULT_DEADLINE
+    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    assert _results(out), "no scenario finished before the deadline"
+
+
 def _default_signals():
     """In the runner before it starts: Ctrl-C as in a terminal's foreground (a shell starts
     background jobs with SIGINT ignored, and Python then never raises KeyboardInterrupt)."""
@@ -40,19 +53,16 @@ def _default_signals():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(3 * RESULT_DEADLINE)
 def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
     suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out)]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
-    deadline = time.monotonic() + 150
-    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    assert _results(out), "no scenario finished before the deadline"
+    _wait_for_a_result(out, process)
     os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole process group
-    _, stderr = process.communicate(timeout=60)
+    _, stderr = process.communicate(timeout=RESULT_DEADLINE)
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     kept = _results(out)
@@ -79,19 +89,16 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(3 * RESULT_DEADLINE)
 def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
     suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out), "--quiet"]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
-    deadline = time.monotonic() + 150
-    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    assert _results(out), "no scenario finished before the deadline"
+    _wait_for_a_result(out, process)
     process.send_signal(signal.SIGTERM)  # the runner only, not its worker
-    _, stderr = process.communicate(timeout=120)
+    _, stderr = process.communicate(timeout=RESULT_DEADLINE)
     assert process.returncode == 130, stderr
     # The second scenario was under way: it finished and was kept; the third never started.
     assert [p.stem for p in _results(out)] == ["khepera_fig12", "khepera_fig13"]

@@ -15,7 +15,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 DURATION = 12.0
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 def test_projected_runs_repeat_exactly():
     def run():
         scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
@@ -40,7 +40,7 @@ def test_projected_runs_repeat_exactly():
 RENDERED_DURATION = 8.0
 
 
-@pytest.mark.timeout(180)
+@pytest.mark.timeout(1200)
 def test_rendered_runs_repeat_exactly_across_processes(tmp_path):
     """Two ``pushviz run`` processes on the Fig. 12 example in rendered mode (VTK images and
     OpenCV features) write the same result JSON, bit for bit (the wall time aside): rendering,
@@ -56,11 +56,14 @@ def test_rendered_runs_repeat_exactly_across_processes(tmp_path):
 
     def run(index):
         out = tmp_path / f"result{index}.json"
-        subprocess.run(
+        # No timeout of its own: the test's (pytest-timeout) catches a hung run, and a busy
+        # machine is only slower.
+        done = subprocess.run(
             [sys.executable, "-m", "pushviz_drake.cli", "run", str(scenario), "--json",
              str(out), "--quiet"],
-            check=False, capture_output=True, timeout=150,
+            check=False, capture_output=True, text=True,
         )
+        assert out.is_file(), done.stderr
         result = json.loads(out.read_text())
         result.pop("wall_time_s")
         return result

@@ -86,13 +86,10 @@ def _first_state(result):
 
 #: Each start in each mode. A rendered run takes about 4 to 5 minutes of CPU here (2600 to
 #: 2800 frames of 1024 x 768 at 25 Hz, rendered in software), a projected one about 40 s. The
-#: default suite runs the paper's experiment and three more starts, the large turn among them,
-#: rendered, and the fourth projected; the same starts in the other mode are ``long`` tests
-#: (``pytest -m long``): the default suite stays within its 20 minutes on 2 cores.
-DEFAULT_RUNS = {
-    ("paper", "rendered"), ("straight", "rendered"), ("turn_left_20", "rendered"),
-    ("turn_left_45", "rendered"), ("s_curve", "projected"),
-}
+#: default suite runs one rendered run, the paper's experiment, and the large turn projected;
+#: every other start and mode is a ``long`` test (``pytest -m long``), so the default suite
+#: stays within 10 minutes on 2 cores.
+DEFAULT_RUNS = {("paper", "rendered"), ("turn_left_45", "projected")}
 RUNS = [
     pytest.param(name, mode, marks=() if (name, mode) in DEFAULT_RUNS else pytest.mark.long,
                  id=f"{name}-{mode}")
@@ -101,7 +98,7 @@ RUNS = [
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(1200)
+@pytest.mark.timeout(2400)
 @pytest.mark.parametrize(("name", "mode"), RUNS)
 def test_each_start_parks_the_box(name, mode):
     """The paper's experiment and more starts; rendered, the OpenCV extractor works while the
@@ -122,7 +119,7 @@ SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(1800)
+@pytest.mark.timeout(2400)
 @pytest.mark.parametrize(
     "mode", ["projected", pytest.param("rendered", marks=pytest.mark.long)]
 )

@@ -12,8 +12,10 @@ from pushviz_drake.diagram import SETTLE_TIME, run_scenario
 from pushviz_drake.scenario import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-#: Rendered runs take about 1 s of wall time per simulated second on 2 cores.
-RENDERED_TIMEOUT = 300
+#: Rendered runs take about 1 s of wall time per simulated second on a quiet 2-core machine;
+#: the timeouts only catch a hung run, with room for a machine several times slower.
+RENDERED_TIMEOUT = 1200
+PROJECTED_TIMEOUT = 600
 #: The leg logic whose stall recovery the re-selection tests count: the paper's one leg,
 #: re-chosen from the current image after each stall.
 SINGLE_LEG = "paper"
@@ -43,7 +45,7 @@ def _assert_halted(result, reason):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(200)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 @pytest.mark.parametrize(
     "faults",
     [
@@ -65,7 +67,7 @@ def test_image_point_and_frame_faults_still_park_the_box(faults):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(200)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_robot_hidden_for_longer_than_lost_timeout_halts_the_robots():
     # A slow bar that keeps covering the left robot as it drives along.
     scenario = _fig12(occluder_width_px=150.0, occluder_start_px=200.0,
@@ -79,7 +81,7 @@ def test_a_robot_hidden_for_longer_than_lost_timeout_halts_the_robots():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(200)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_no_frame_at_all_halts_the_robots_before_they_move():
     result = run_scenario(_fig12(drop_rate=1.0))
     _assert_halted(result, "lost sight")
@@ -88,7 +90,7 @@ def test_no_frame_at_all_halts_the_robots_before_they_move():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(200)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_robot_knocked_off_the_box_gets_back_and_the_box_is_parked():
     result = run_scenario(_fig12(contact_loss_robot=0, contact_loss_start=20.0,
                                  contact_loss_duration=2.0))
@@ -97,7 +99,7 @@ def test_a_robot_knocked_off_the_box_gets_back_and_the_box_is_parked():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(250)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
     scenario = _fig12(pusher_friction=0.4)  # the controller plans with 0.6
     scenario.controller.planner = SINGLE_LEG
@@ -108,7 +110,7 @@ def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(250)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
     # 7 kg on mu = 0.3 needs 21 N; the two robots give at most 16 N.
     scenario = _fig12()
@@ -121,6 +123,7 @@ def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
 
 
 @pytest.mark.slow
+@pytest.mark.long  # rendered; the image faults themselves: tests/perception/test_sensor_faults.py
 @pytest.mark.timeout(RENDERED_TIMEOUT)
 def test_a_dark_blurred_noisy_image_still_parks_the_box_rendered():
     result = run_scenario(_fig12("rendered", brightness=0.6, blur_px=1.0, image_noise=6.0))

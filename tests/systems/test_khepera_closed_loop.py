@@ -22,8 +22,10 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 APPROACH_TIME_LIMIT = 12.0
 #: Forward-only pushing: the object's path stays close to the straight line.
 PATH_RATIO_LIMIT = 1.3
-#: Rendered runs take about 1.4 s of wall time per simulated second on 2 cores.
-RENDERED_TIMEOUT = 300
+#: Rendered runs take about 1.4 s of wall time per simulated second on a quiet 2-core machine;
+#: the timeouts only catch a hung run, with room for a machine several times slower.
+RENDERED_TIMEOUT = 1200
+PROJECTED_TIMEOUT = 600
 #: The leg logic the starts below were measured with: the paper's one leg (direction and points
 #: chosen once, re-chosen only after a stall). Their expected outcomes (a path within
 #: PATH_RATIO_LIMIT of the straight line, the >= 90 deg turns crossing the table, the plain
@@ -125,7 +127,11 @@ def _assert_clean_approach(result):
 
 @pytest.mark.slow
 @pytest.mark.timeout(RENDERED_TIMEOUT)
-@pytest.mark.parametrize("name", ["khepera_fig12", "khepera_fig13", "khepera_fig14"])
+@pytest.mark.parametrize("name", [
+    "khepera_fig12",  # the default suite's one rendered Khepera run
+    pytest.param("khepera_fig13", marks=pytest.mark.long),
+    pytest.param("khepera_fig14", marks=pytest.mark.long),
+])
 def test_paper_experiment_parks_the_box_rendered(name):
     result = _run(name, _paper(name))
     assert result.scenario.mode == "rendered"
@@ -135,15 +141,18 @@ def test_paper_experiment_parks_the_box_rendered(name):
 
 @pytest.mark.slow
 @pytest.mark.timeout(RENDERED_TIMEOUT)
+@pytest.mark.parametrize("mode", ["projected", pytest.param("rendered", marks=pytest.mark.long)])
 @pytest.mark.parametrize("camera", sorted(CAMERAS))
-def test_other_cameras_park_the_box_rendered(camera):
-    result = _run(camera, _with_camera(camera))
-    assert result.scenario.mode == "rendered"
+def test_other_cameras_park_the_box(camera, mode):
+    scenario = _with_camera(camera)
+    scenario.mode = mode
+    result = _run(f"{camera}-{mode}", scenario)
+    assert result.scenario.mode == mode
     _assert_parks(result)
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(200)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 @pytest.mark.parametrize("name", sorted(STARTS))
 def test_more_starts_park_the_box_projected(name):
     result = _run(name, _start(name))
@@ -152,6 +161,7 @@ def test_more_starts_park_the_box_projected(name):
 
 
 @pytest.mark.slow
+@pytest.mark.long  # the 92 deg starts run projected in the default suite
 @pytest.mark.timeout(RENDERED_TIMEOUT)
 def test_a_start_95_deg_off_parks_the_box_rendered():
     scenario = _start(
@@ -179,7 +189,7 @@ def _stalling_start(max_reselections: int):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_the_plain_law_stalls_and_the_recovered_run_parks_the_box():
     plain = _run("plain", _stalling_start(0))
     assert plain.metrics["termination"] == "stopped"
