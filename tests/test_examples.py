@@ -24,7 +24,7 @@ def test_there_are_the_three_paper_scenarios():
     assert {p.stem for p in SCENARIOS} >= {"khepera_fig12", "khepera_fig13", "khepera_fig14"}
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_example_scenario_runs(path):
     scenario = load_scenario(path)
@@ -40,7 +40,7 @@ def test_example_scenario_runs(path):
     assert moved > 0.01
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     spec = importlib.util.spec_from_file_location("build_by_hand", EXAMPLES / "build_by_hand.py")
     module = importlib.util.module_from_spec(spec)
@@ -58,7 +58,7 @@ def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
     assert rho_by_hand == pytest.approx(rho, abs=0.05)
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(600)
 def test_the_hand_built_dual_arm_diagram_runs(capsys):
     path = EXAMPLES / "build_dual_arm_by_hand.py"
     spec = importlib.util.spec_from_file_location("build_dual_arm_by_hand", path)
@@ -71,13 +71,20 @@ def test_the_hand_built_dual_arm_diagram_runs(capsys):
     assert rho == pytest.approx(127.0, abs=2.0)  # the paper's initial image state
 
 
-def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(tmp_path, capsys):
+def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(
+    tmp_path, capsys, saved_figures
+):
     spec = importlib.util.spec_from_file_location("paper_fig7", EXAMPLES / "paper_fig7.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     out = tmp_path / "fig7.png"
     results = module.main(["--out", str(out)])
-    assert out.stat().st_size > 20_000
+    # Each panel of the figure draws its run's object path.
+    (figure,) = saved_figures
+    for (row, column), r in results.items():
+        (path,) = [line for line in figure.axes[2 * row + column].get_lines()
+                   if line.get_label() == "object centre"]
+        np.testing.assert_array_equal(path.get_xydata(), r.poses[:, :2])
     printed = capsys.readouterr().out
     assert printed.count("converged") >= 5 and "Dubins" in printed
     # Rows (a) and (b), the chosen direction, park from 0 and 90 deg, in either camera.

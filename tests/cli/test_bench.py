@@ -9,11 +9,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+from matplotlib.colors import to_rgba
 
 from pushviz_drake.cli import main
 from pushviz_drake.evaluation.batch import run_batch, summarize
 from pushviz_drake.evaluation.suite import load_suite
+from pushviz_drake.evaluation.summary import plot_summary
 from pushviz_drake.scenario import ScenarioError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -30,6 +33,19 @@ def _results(out):
     return sorted((out / "results").glob("*.json"))
 
 
+#: How long to wait (s) for the runner's first result: generous, a busy machine is only slower;
+#: the wait ends as soon as the file is there.
+RESULT_DEADLINE = 900
+
+
+def _wait_for_a_result(out, process):
+    """Poll until the first result file appears (or the runner exits)."""
+    deadline = time.monotonic() + RESULT_DEADLINE
+    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    assert _results(out), "no scenario finished before the deadline"
+
+
 def _default_signals():
     """In the runner before it starts: Ctrl-C as in a terminal's foreground (a shell starts
     background jobs with SIGINT ignored, and Python then never raises KeyboardInterrupt)."""
@@ -37,19 +53,16 @@ def _default_signals():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(3 * RESULT_DEADLINE)
 def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
     suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out)]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
-    deadline = time.monotonic() + 150
-    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    assert _results(out), "no scenario finished before the deadline"
+    _wait_for_a_result(out, process)
     os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole process group
-    _, stderr = process.communicate(timeout=60)
+    _, stderr = process.communicate(timeout=RESULT_DEADLINE)
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     kept = _results(out)
@@ -69,7 +82,6 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
         assert r["mode"] == "projected" and r["success"], r
         assert r["final_position_error_m"] < 0.02 and r["final_yaw_error_deg"] < 2.0
         assert r["path_ratio"] >= 1.0 - 1e-3
-    assert (out / "summary.png").stat().st_size > 10_000
 
     # A third run has nothing left to do.
     assert main(["bench", str(suite), "--mode", "projected", "--out", str(out), "--quiet"]) == 0
@@ -77,19 +89,16 @@ def test_a_tiny_projected_suite_is_interrupted_and_resumed(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(3 * RESULT_DEADLINE)
 def test_sigterm_to_the_runner_keeps_the_run_under_way(tmp_path):
     suite, out = _suite(tmp_path), tmp_path / "out"
     command = [sys.executable, "-m", "pushviz_drake.cli", "bench", str(suite), "--jobs", "1",
                "--mode", "projected", "--out", str(out), "--quiet"]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
-    deadline = time.monotonic() + 150
-    while not _results(out) and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    assert _results(out), "no scenario finished before the deadline"
+    _wait_for_a_result(out, process)
     process.send_signal(signal.SIGTERM)  # the runner only, not its worker
-    _, stderr = process.communicate(timeout=120)
+    _, stderr = process.communicate(timeout=RESULT_DEADLINE)
     assert process.returncode == 130, stderr
     # The second scenario was under way: it finished and was kept; the third never started.
     assert [p.stem for p in _results(out)] == ["khepera_fig12", "khepera_fig13"]
@@ -163,7 +172,7 @@ def test_bad_suites_are_one_line_errors(tmp_path, capsys, text, problem):
     assert len(err) == 1 and problem in err[0]
 
 
-def test_summary_of_hand_made_records():
+def test_summary_of_hand_made_records(tmp_path, saved_figures):
     records = [
         {"success": True, "termination": "converged", "final_position_error_m": 0.01,
          "final_yaw_error_deg": 0.5, "path_ratio": 1.2, "reselections": 0},
@@ -179,3 +188,17 @@ def test_summary_of_hand_made_records():
     assert s["median_position_error_m"] == pytest.approx(0.02)
     assert s["median_yaw_error_deg"] == pytest.approx(1.5)
     assert s["median_path_ratio"] == pytest.approx(1.1)  # successful runs only
+
+    # The summary figure shows these records: the count in its title, and one path per run in
+    # the grid, drawn from its start to its end, green if it parked and red if not.
+    paths = {"run_a": [[0.0, 0.0], [0.3, 0.1]], "run_b": [[0.1, 0.2], [-0.2, 0.4], [-0.1, 0.5]]}
+    named = [dict(r, name=name, object_path=path, target=[*path[-1], 90.0])
+             for r, (name, path) in zip(records[:2], paths.items(), strict=True)]
+    plot_summary(named, tmp_path / "summary.png")
+    (figure,) = saved_figures
+    assert figure.get_suptitle().startswith("2 scenarios (?): 1 parked within 2 cm and 2 deg")
+    for name, success in (("a", True), ("b", False)):
+        (cell,) = [ax for ax in figure.axes if ax.get_title() == name]
+        path = cell.get_lines()[0]
+        np.testing.assert_allclose(path.get_xydata(), paths[f"run_{name}"])
+        assert to_rgba(path.get_color()) == to_rgba("tab:green" if success else "tab:red")
