@@ -83,7 +83,7 @@ def _arm_diagram(commands):
     scene = add_push_scene(builder, scenario, camera=False)
     plant = scene.plant
     iks = []
-    for side, instance in enumerate(scene.arm_instances):
+    for side, instance in enumerate(scene.pusher_instances):
         model, frame = arm_kinematics_plant(scenario.arms, object_height=0.1)
         ik = builder.AddSystem(
             ArmDifferentialIK(
@@ -183,7 +183,7 @@ def test_contact_probe_sees_an_arm_on_the_table_and_the_arms_crossing():
         ArmContactProbe(categories=geometry_categories(plant, scene.scene_graph))
     )
     builder.Connect(plant.get_contact_results_output_port(), probe.GetInputPort("contact_results"))
-    for instance in scene.arm_instances:
+    for instance in scene.pusher_instances:
         builder.ExportInput(plant.get_desired_state_input_port(instance))
     diagram = builder.Build()
     # The plant's contact results are sampled at its steps: pose the arms, take one step
@@ -195,8 +195,8 @@ def test_contact_probe_sees_an_arm_on_the_table_and_the_arms_crossing():
         plant_context = plant.GetMyMutableContextFromRoot(context)
         set_initial_state(plant, plant_context, scenario)
         if q_left is not None:
-            plant.SetPositions(plant_context, scene.arm_instances[0], q_left)
-        for i, instance in enumerate(scene.arm_instances):
+            plant.SetPositions(plant_context, scene.pusher_instances[0], q_left)
+        for i, instance in enumerate(scene.pusher_instances):
             q = plant.GetPositions(plant_context, instance)
             diagram.get_input_port(i).FixValue(context, np.concatenate([q, np.zeros(7)]))
         simulator.AdvanceTo(scenario.plant.time_step)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
+from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario import Pose2d, Scenario
 from pushviz_drake.scene.builder import (
     add_push_scene,
@@ -37,8 +38,9 @@ def test_scene_builds_with_expected_structure():
         assert plant.num_positions(instance) == 3 and plant.num_actuated_dofs(instance) == 3
         assert plant.get_desired_state_input_port(instance).size() == 6
     assert plant.num_positions(scene.object_instance) == 7  # free body
-    assert scene.wheel_speed_ports[0].size() == 2
     assert scene.footprint.shape == (4, 2)
+    drivers = robot_kind("khepera").add_drivers(builder, scene, _scenario())
+    assert [port.size() for port in drivers.inputs.values()] == [2, 2]  # wheel speeds
     builder.Build()
 
 

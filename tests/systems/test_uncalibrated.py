@@ -40,12 +40,15 @@ CONTROLLER_SIDE = [
     "perception/extract.py",
     "perception/features.py",
 ]
-#: Modules that know the camera, the plant or true poses.
+#: Modules that know the camera, the plant or true poses. (``pushviz_drake.scenario`` itself is
+#: allowed: the parameter classes read their settings from it, and the controller half is
+#: built from a blinded copy, see the last test.)
 FORBIDDEN = (
     "pushviz_drake.core.camera_model",
     "pushviz_drake.scene",
     "pushviz_drake.diagram",
-    "pushviz_drake.scenario",
+    "pushviz_drake.station",
+    "pushviz_drake.scenario_io",
     "pushviz_drake.perception.projected",
     "pushviz_drake.systems.probe",
     "pydrake.multibody",
