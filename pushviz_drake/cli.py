@@ -48,10 +48,6 @@ _SEC35_TARGET = (0.0, 0.0, 0.0)  # m, m, deg
 _CONDITION_LABELS = ("9-11", "26", "29", "30", "45", "46")
 
 
-class _InputError(Exception):
-    """Invalid user input: reported as ``pushviz: error: ...`` with exit status 2."""
-
-
 class _DefaultsFormatter(argparse.HelpFormatter):
     """Appends "(default: ...)" to an option's help unless it has one or its default is None."""
 
@@ -358,76 +354,6 @@ def _cmd_demo(args) -> int:
     return status
 
 
-class _Outputs:
-    """The run's output files, checked before the run and written all or nothing.
-
-    Each file is written to a hidden temporary name beside its target (same suffix, so that
-    the writers pick the format), and all are renamed into place only once every one is
-    complete; on any failure the temporaries (and folders made for them) are removed.
-    """
-
-    def __init__(self, requested: dict[str, str | None]) -> None:
-        import os  # noqa: PLC0415
-        from pathlib import Path  # noqa: PLC0415
-
-        self._paths = {option: Path(p) for option, p in requested.items() if p}
-        self._temps: dict[str, Path] = {}
-        self._made_dirs: list[Path] = []
-        seen: dict[Path, str] = {}
-        for option, path in self._paths.items():
-            resolved = path.resolve()
-            if resolved in seen:
-                raise _InputError(f"{seen[resolved]} and {option}: the same file {path}")
-            seen[resolved] = option
-            if path.is_dir():
-                raise _InputError(f"{option}: {path} is a folder")
-            ancestor = resolved.parent
-            while not ancestor.exists():
-                ancestor = ancestor.parent
-            if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
-                raise _InputError(f"{option}: cannot write {path} ({ancestor} is not a "
-                                  "writable folder)")
-
-    def temp(self, option: str):
-        """The temporary path to write ``option``'s file to (its folders are created)."""
-        import os  # noqa: PLC0415
-
-        path = self._paths[option]
-        missing = []
-        parent = path.parent
-        while not parent.exists():
-            missing.append(parent)
-            parent = parent.parent
-        for folder in reversed(missing):
-            folder.mkdir()
-            self._made_dirs.append(folder)
-        temp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
-        self._temps[option] = temp
-        return temp
-
-    def commit(self) -> list:
-        """Rename every temporary into place; return the final paths."""
-        import os  # noqa: PLC0415
-
-        for option, temp in self._temps.items():
-            os.replace(temp, self._paths[option])
-        self._temps.clear()
-        self._made_dirs.clear()
-        return list(self._paths.values())
-
-    def discard(self) -> None:
-        """Remove what was written (nothing after :meth:`commit`)."""
-        for temp in self._temps.values():
-            temp.unlink(missing_ok=True)
-        for folder in reversed(self._made_dirs):
-            try:
-                folder.rmdir()
-            except OSError:
-                pass
-        self._temps.clear()
-        self._made_dirs.clear()
-
-
 def _new_meshcat():
     """A Meshcat server, without Drake's "listening" log line on stderr (``--meshcat`` prints
     the URL on stdout), so that an input error found later is still the only stderr line."""
@@ -448,17 +374,18 @@ def _cmd_run(args) -> int:
     """``pushviz run``: load and check everything, simulate, write the outputs atomically.
 
     Exit status 0 / 1 (the run's success), 2 on bad input: one line on stderr and no output
-    file (see :class:`_Outputs`).
+    file (see :class:`~pushviz_drake.outputs.OutputFiles`).
     """
     import json  # noqa: PLC0415
 
+    from pushviz_drake.outputs import OutputFiles, OutputPathError  # noqa: PLC0415
     from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
     from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
 
     try:
         scenario = load_scenario(args.scenario)
-        outputs = _Outputs({"--html": args.html, "--plot": args.plot, "--json": args.json})
-    except (ScenarioError, _InputError) as e:
+        outputs = OutputFiles({"--html": args.html, "--plot": args.plot, "--json": args.json})
+    except (ScenarioError, OutputPathError) as e:
         return _error(str(e))
     if scenario.mode == "kinematic" and (args.meshcat or args.html):
         return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
