@@ -32,7 +32,7 @@ from pushviz_drake.systems.controller import (
     VisualServoController,
 )
 from pushviz_drake.systems.features import CameraFeatureExtractor
-from pushviz_drake.systems.khepera import KheperaPusherAdapter
+from pushviz_drake.systems.khepera import KheperaAdapterParams, KheperaPusherAdapter
 
 HERE = Path(__file__).resolve().parent
 
@@ -77,20 +77,9 @@ def build(scenario):
             phi_tolerance=math.radians(k.phi_tolerance_deg),
         )
     )
-    p = scenario.pushers
     adapter = builder.AddSystem(
         KheperaPusherAdapter(
-            period=period,
-            radius=p.radius,
-            wheel_radius=p.wheel_radius,
-            axle_length=p.axle_length,
-            k_omega=k.k_omega,
-            k_contact=k.k_contact,
-            speed_scale=k.speed_scale,
-            max_speed=k.max_speed,
-            approach_speed=k.approach_speed,
-            standoff=k.approach_standoff,
-            footprint=scene.footprint,
+            params=KheperaAdapterParams.from_scenario(scenario), footprint=scene.footprint
         )
     )
 

@@ -28,8 +28,8 @@ from pushviz_drake.diagram import pinhole_camera, target_features
 from pushviz_drake.evaluation.metrics import pose_errors
 from pushviz_drake.scenario import load_scenario, pushing_mu
 from pushviz_drake.scene.builder import add_push_scene, object_pose_2d, set_initial_state
-from pushviz_drake.scene.dual_arm import arm_kinematics_plant, contact_height
-from pushviz_drake.systems.arm import ARM_TELEMETRY, ArmPusherAdapter
+from pushviz_drake.scene.dual_arm import arm_kinematics_plant
+from pushviz_drake.systems.arm import ARM_TELEMETRY, ArmAdapterParams, ArmPusherAdapter
 from pushviz_drake.systems.arm_ik import ArmDifferentialIK
 from pushviz_drake.systems.controller import (
     CONTROLLER_TELEMETRY,
@@ -103,19 +103,7 @@ def build(scenario):
         )
     )
     adapter = builder.AddSystem(
-        ArmPusherAdapter(
-            period=period,
-            tip_radius=a.tip_radius,
-            k_e=a.k_e,
-            speed_scale=k.speed_scale,
-            max_tip_speed=a.max_tip_speed,
-            approach_speed=a.approach_speed,
-            standoff=k.approach_standoff,
-            contact_height=contact_height(a, scenario.object.height),
-            travel_height=a.travel_height,
-            footprint=scene.footprint,
-            stall_window=k.stall_window,
-        )
+        ArmPusherAdapter(params=ArmAdapterParams.from_scenario(scenario), footprint=scene.footprint)
     )
 
     features = extractor.GetOutputPort("features")

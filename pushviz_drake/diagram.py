@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
-from pushviz_drake.core.approach import STOP_REASONS, Phase
+from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features
@@ -38,7 +38,11 @@ from pushviz_drake.systems.controller import (
     VisualServoController,
 )
 from pushviz_drake.systems.features import CameraFeatureExtractor, ProjectedFeatureSource
-from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY, KheperaPusherAdapter
+from pushviz_drake.systems.khepera import (
+    KHEPERA_TELEMETRY,
+    KheperaAdapterParams,
+    KheperaPusherAdapter,
+)
 from pushviz_drake.systems.probe import ArmContactProbe, GroundTruthProbe
 
 #: Simulated time the run goes on after the servo has converged or the robots were halted
@@ -227,7 +231,7 @@ def controller_side(
     """The scenario's selector, servo and Khepera adapter, configured from its controller
     and pusher settings (unconnected). ``target``: the target image's features;
     ``footprint``: the object's footprint in its own frame (m)."""
-    k, p = scenario.controller, scenario.pushers
+    k = scenario.controller
     period = 1.0 / scenario.camera.rate_hz
     settings = selection_settings(scenario)
     gains = settings["gains"]
@@ -248,52 +252,16 @@ def controller_side(
     if arms:
         return selector, servo, arm_adapter(scenario, footprint=footprint)
     adapter = KheperaPusherAdapter(
-        period=period,
-        radius=p.radius,
-        wheel_radius=p.wheel_radius,
-        axle_length=p.axle_length,
-        k_omega=k.k_omega,
-        k_contact=k.k_contact,
-        speed_scale=k.speed_scale,
-        max_speed=k.max_speed,
-        approach_speed=k.approach_speed,
-        standoff=k.approach_standoff,
-        footprint=footprint,
-        stall_window=k.stall_window,
-        stall_decrease=k.stall_decrease,
-        max_reselections=k.max_reselections,
-        aim_ahead=k.aim_ahead,
-        lost_timeout=k.lost_timeout,
+        params=KheperaAdapterParams.from_scenario(scenario), footprint=footprint
     )
     return selector, servo, adapter
 
 
 def arm_adapter(scenario: Scenario, *, footprint: np.ndarray):
     """The ArmPusherAdapter for ``robots: dual_arm``, from the controller and arms settings."""
-    from pushviz_drake.scene.dual_arm import contact_height  # noqa: PLC0415
-    from pushviz_drake.systems.arm import ArmPusherAdapter  # noqa: PLC0415
+    from pushviz_drake.systems.arm import ArmAdapterParams, ArmPusherAdapter  # noqa: PLC0415
 
-    k, a = scenario.controller, scenario.arms
-    return ArmPusherAdapter(
-        period=1.0 / scenario.camera.rate_hz,
-        tip_radius=a.tip_radius,
-        k_e=a.k_e,
-        speed_scale=k.speed_scale,
-        max_tip_speed=a.max_tip_speed,
-        approach_speed=a.approach_speed,
-        standoff=k.approach_standoff,
-        contact_height=contact_height(a, scenario.object.height),
-        travel_height=a.travel_height,
-        footprint=footprint,
-        stall_window=k.stall_window,
-        stall_decrease=k.stall_decrease,
-        max_reselections=k.max_reselections,
-        lost_timeout=k.lost_timeout,
-        oblique_radius=k.terminal_radius_px if a.oblique_end_game else 0.0,
-        oblique_cone=math.atan(pushing_mu(scenario)),
-        k_rho=k.k_rho,
-        k_phi=k.k_phi,
-    )
+    return ArmPusherAdapter(params=ArmAdapterParams.from_scenario(scenario), footprint=footprint)
 
 
 def add_arm_iks(builder, scenario: Scenario, scene: PushScene, adapter) -> tuple:
@@ -623,12 +591,12 @@ def run_scenario(
 
     def monitor(root_context):
         t = root_context.get_time()
-        phase = adapter_context.get_discrete_state(0).GetAtIndex(0)  # a Phase, as a float
+        phase = built.adapter.phase(adapter_context)
         if progress:
             row = controller.GetOutputPort("telemetry").Eval(
                 controller.GetMyContextFromRoot(root_context)
             )
-            report(t, Phase(int(phase)), row[2], row[4])
+            report(t, phase, row[2], row[4])
         if phase == Phase.DONE:
             if not done_at:
                 done_at.append(t)
@@ -667,7 +635,7 @@ def run_scenario(
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
         termination="converged" if done_at else "stopped" if stopped_at else "timeout",
-        stop_reason=STOP_REASONS[int(built.adapter.stop_reason_index(adapter_context))],
+        stop_reason=built.adapter.stop_reason(adapter_context),
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,

@@ -2,32 +2,25 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector
 
 from pushviz_drake.core.angles import motion_frame_axes, rotate
-from pushviz_drake.core.approach import (
-    CONTACT_TOLERANCE,
-    Phase,
-    approach_targets,
-    assign_pushers,
-    inflate_polygon,
-)
+from pushviz_drake.core.approach import CONTACT_TOLERANCE, Phase, inflate_polygon
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.push_phases import (
+    assign_role,
+    point_targets,
+    provisional_role,
+    targets_by_pusher,
+)
 from pushviz_drake.core.pusher_kinematics import finger_tip_velocities
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
-from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
-from pushviz_drake.systems.push_phases import (
-    COUNT,
-    REASON,
-    PushPhases,
-    all_seen,
-    initial_mode,
-)
+from pushviz_drake.systems.push_phases import PushPhaseAdapter, PushPhaseParams
 
 
 @dataclass(frozen=True)
@@ -63,6 +56,56 @@ STANDOFF_TOLERANCE = 0.01
 HEIGHT_TOLERANCE = 0.006
 #: Proportional gain (1/s) of the approach towards a point, below the speed cap.
 APPROACH_GAIN = 2.0
+#: Margin (m) beyond a tip's radius around the object's footprint: the polygon the
+#: approach's pairing of arms and points plans around.
+ARM_CLEARANCE = 0.02
+
+
+@dataclass(frozen=True)
+class ArmAdapterParams:
+    """Settings of the dual-arm adapter (see ``ArmPusherAdapter``)."""
+
+    phases: PushPhaseParams
+    #: Radius (m) of the finger tip's contact cylinder.
+    tip_radius: float
+    #: Gain (1/s) of (65) on a tip's lateral error from its contact position.
+    k_e: float
+    #: Cap (m/s) of the fastest tip while pushing, and of the approach.
+    max_tip_speed: float
+    approach_speed: float
+    #: Tool heights (m above the table) while pushing and while travelling.
+    contact_height: float
+    travel_height: float
+    #: Oblique end game (see ``ArmPusherAdapter._oblique``): within ``oblique_radius`` px of
+    #: the goal (0: never), pushing up to ``oblique_cone`` rad off a face's normal, with the
+    #: servo's gains k_rho and k_phi.
+    oblique_radius: float
+    oblique_cone: float
+    k_rho: float
+    k_phi: float
+
+    @classmethod
+    def from_scenario(cls, scenario) -> ArmAdapterParams:
+        """From a :class:`~pushviz_drake.scenario.Scenario`'s controller and arms settings,
+        the object's height and friction (through the scenario's own helpers, imported here
+        only: the adapter itself never sees the scenario)."""
+        from pushviz_drake.scenario import pushing_mu  # noqa: PLC0415
+        from pushviz_drake.scene.dual_arm import contact_height  # noqa: PLC0415
+
+        k, a = scenario.controller, scenario.arms
+        return cls(
+            phases=PushPhaseParams.from_scenario(scenario),
+            tip_radius=float(a.tip_radius),
+            k_e=float(a.k_e),
+            max_tip_speed=float(a.max_tip_speed),
+            approach_speed=float(a.approach_speed),
+            contact_height=float(contact_height(a, scenario.object.height)),
+            travel_height=float(a.travel_height),
+            oblique_radius=float(k.terminal_radius_px if a.oblique_end_game else 0.0),
+            oblique_cone=float(math.atan(pushing_mu(scenario))),
+            k_rho=float(k.k_rho),
+            k_phi=float(k.k_phi),
+        )
 
 
 def tool_axes(heading) -> tuple[np.ndarray, np.ndarray]:
@@ -87,7 +130,7 @@ def approach_velocity(position, goal, *, max_speed: float, gain: float = APPROAC
     return error / distance * min(max_speed, gain * distance)
 
 
-class ArmPusherAdapter(PushPhases, LeafSystem):
+class ArmPusherAdapter(PushPhaseAdapter):
     """Two finger tips on arms: approach, then push with (5) and (65)-(67).
 
     .. pydrake_system::
@@ -127,100 +170,34 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
     ``max_tip_speed``), DONE. Stalls while pushing (the Lyapunov value (54) not falling by
     ``stall_decrease`` over ``stall_window`` s) send the tips up (RETREAT) and ask for a new
     selection, at most ``max_reselections`` times, then STOPPED; losing sight of the object or a
-    tool for ``lost_timeout`` s also STOPs. Which arm takes which pushing point: the pairing
-    with the shorter longer path (:func:`~pushviz_drake.core.approach.assign_pushers`).
+    tool for ``lost_timeout`` s also STOPs (:mod:`pushviz_drake.core.push_phases`). Which arm
+    takes which pushing point: the pairing with the shorter longer path, once both tools are
+    seen (:func:`~pushviz_drake.core.push_phases.assign_role`).
     """
 
-    def __init__(
-        self,
-        *,
-        period: float,
-        tip_radius: float,
-        k_e: float,
-        speed_scale: float,
-        max_tip_speed: float,
-        approach_speed: float,
-        standoff: float,
-        contact_height: float,
-        travel_height: float,
-        footprint: np.ndarray,
-        stall_window: float = 4.0,
-        stall_decrease: float = 0.05,
-        max_reselections: int = 3,
-        lost_timeout: float = 5.0,
-        oblique_radius: float = 0.0,
-        oblique_cone: float = 0.0,
-        k_rho: float = 0.0,
-        k_phi: float = 0.0,
-    ):
-        super().__init__()
-        self._oblique_radius = float(oblique_radius)
-        self._oblique_cone = float(oblique_cone)
-        self._k_rho = float(k_rho)
-        self._k_phi = float(k_phi)
-        self._radius = float(tip_radius)
-        self._k_e = float(k_e)
-        self._speed_scale = float(speed_scale)
-        self._max_tip_speed = float(max_tip_speed)
-        self._approach_speed = float(approach_speed)
-        self._standoff = float(standoff)
-        self._contact_height = float(contact_height)
-        self._travel_height = float(travel_height)
-        self._stall_window = float(stall_window)
-        self._stall_decrease = float(stall_decrease)
-        self._max_reselections = int(max_reselections)
-        self._lost_timeout = float(lost_timeout)
-        self._obstacle = inflate_polygon(np.asarray(footprint, float), self._radius + 0.02)
-        self._features = self.DeclareAbstractInputPort(
-            name="features", model_value=AbstractValue.Make(ImageFeatures())
-        )
-        self._selection = self.DeclareAbstractInputPort(
-            name="selection", model_value=AbstractValue.Make(SelectionStatus())
-        )
-        self._servo = self.DeclareAbstractInputPort(
-            name="servo", model_value=AbstractValue.Make(ServoOutput())
+    def __init__(self, *, params: ArmAdapterParams, footprint: np.ndarray):
+        super().__init__(params.phases)
+        self._params = params
+        self._obstacle = inflate_polygon(
+            np.asarray(footprint, float), params.tip_radius + ARM_CLEARANCE
         )
         self._status = tuple(
             self.DeclareVectorInputPort(name=f"arm_status_{i}", size=4) for i in (0, 1)
         )
-        self._mode = self.DeclareDiscreteState(initial_mode())
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=period, offset_sec=0.0, update=self._update
+        self._declare_commands(
+            "tip_commands",
+            TipCommands(),
+            self._calc_commands,
+            columns=ARM_TELEMETRY,
+            extra_inputs=self._status,
         )
-        prerequisites = {
-            self._features.ticket(),
-            self._selection.ticket(),
-            self._servo.ticket(),
-            self._status[0].ticket(),
-            self._status[1].ticket(),
-            self.xd_ticket(),
-        }
-        self._commands = self.DeclareAbstractOutputPort(
-            name="tip_commands",
-            alloc=lambda: AbstractValue.Make(TipCommands()),
-            calc=self._calc_commands,
-            prerequisites_of_calc=prerequisites,
-        )
-        ticket = {self._commands.cache_entry().ticket()}
         for i in (0, 1):
             self.DeclareVectorOutputPort(
                 name=f"tip_command_{i}",
                 model_value=BasicVector(3),
                 calc=lambda context, output, i=i: self._calc_tip_command(context, output, i),
-                prerequisites_of_calc=ticket,
+                prerequisites_of_calc=self._commands_ticket(),
             )
-        self.DeclareVectorOutputPort(
-            name="reselect",
-            model_value=BasicVector(1),
-            calc=self._calc_reselect,
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            name="telemetry",
-            model_value=BasicVector(len(ARM_TELEMETRY)),
-            calc=self._calc_telemetry,
-            prerequisites_of_calc=ticket | prerequisites,
-        )
 
     # -- measurements ---------------------------------------------------------------------
     def _tools(self, features: ImageFeatures):
@@ -241,32 +218,26 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
         return tuple(float(port.Eval(context)[0]) for port in self._status)
 
     # -- the one place that decides what the tips do --------------------------------------
-    def _compute(self, context, phase: Phase, role: int) -> TipCommands:
+    def _compute(self, context, phase: Phase, role: int | None) -> TipCommands:
+        p = self._params
         features = self._features.Eval(context)
         selection = self._selection.Eval(context).selection
         heights = self._heights(context)
-        hold = (max(heights[0], self._contact_height), max(heights[1], self._contact_height))
+        hold = (max(heights[0], p.contact_height), max(heights[1], p.contact_height))
         if phase in (Phase.DONE, Phase.STOPPED):
             return TipCommands(height=hold)
         if selection is None or not features.valid:
             return TipCommands(height=hold)
         tools = self._tools(features)
         if phase == Phase.RETREAT:
-            up = (self._travel_height, self._travel_height)
-            arrived = tuple(abs(h - self._travel_height) < HEIGHT_TOLERANCE for h in heights)
+            up = (p.travel_height, p.travel_height)
+            arrived = tuple(abs(h - p.travel_height) < HEIGHT_TOLERANCE for h in heights)
             return TipCommands(height=up, arrived=arrived)
-        if role < 0:
-            role = self._assign(tools, selection)
-        sides = (
-            (selection.push.P_L, selection.normal_L),
-            (selection.push.P_R, selection.normal_R),
-        )
-        targets = [None, None]
-        for which, arm in enumerate((role, 1 - role)):
-            point, normal = sides[which]
-            targets[arm] = approach_targets(
-                point, normal, selection.y_O, radius=self._radius, standoff=self._standoff
-            )
+        by_point = point_targets(selection, radius=p.tip_radius, standoff=p.phases.standoff)
+        if role is None:
+            positions = np.array([tool[1] for tool in tools])
+            role = provisional_role(positions, by_point, self._obstacle)
+        targets = targets_by_pusher(by_point, role)
         if phase == Phase.PUSH:
             return self._push(context, selection, tools, targets, role)
         velocity, height, arrived = [np.zeros(2)] * 2, [0.0, 0.0], [False, False]
@@ -274,13 +245,13 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
             valid, position, (x_F, y_F) = tools[arm]
             target = targets[arm]
             if phase == Phase.TRAVEL:
-                height[arm] = self._travel_height
+                height[arm] = p.travel_height
                 goal, tolerance = target.standoff, TRAVEL_TOLERANCE
             elif phase == Phase.ALIGN:
-                height[arm] = self._contact_height
+                height[arm] = p.contact_height
                 goal, tolerance = target.standoff, STANDOFF_TOLERANCE
             else:  # CONTACT: along the motion direction, on the line through the contact
-                height[arm] = self._contact_height
+                height[arm] = p.contact_height
                 goal, tolerance = target.contact, None
             if not valid:
                 continue
@@ -289,33 +260,20 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
                 gap = float((target.contact - position) @ target.normal)
                 done = gap < CONTACT_TOLERANCE
                 v = np.zeros(2) if done else approach_velocity(
-                    position, goal + 0.02 * selection.y_O, max_speed=0.5 * self._approach_speed
+                    position, goal + 0.02 * selection.y_O, max_speed=0.5 * p.approach_speed
                 )
             else:
                 done = float(np.linalg.norm(goal - position)) < tolerance
-                v = approach_velocity(position, goal, max_speed=self._approach_speed)
+                v = approach_velocity(position, goal, max_speed=p.approach_speed)
                 if phase == Phase.ALIGN and not at_height:
                     v = 0.3 * v  # mostly descend first
             arrived[arm] = bool(done and at_height)
             velocity[arm] = to_tool_frame(v, x_F, y_F) if not arrived[arm] else np.zeros(2)
         return TipCommands(tuple(velocity), tuple(height), tuple(arrived))
 
-    def _assign(self, tools, selection) -> int:
-        """Index of the arm that takes P_L: the pairing with the shorter longer path."""
-        positions = np.array([tool[1] for tool in tools])
-        standoffs = tuple(
-            approach_targets(
-                point, normal, selection.y_O, radius=self._radius, standoff=self._standoff
-            ).standoff
-            for point, normal in (
-                (selection.push.P_L, selection.normal_L),
-                (selection.push.P_R, selection.normal_R),
-            )
-        )
-        return assign_pushers(positions, standoffs, self._obstacle)[0]
-
     def _push(self, context, selection, tools, targets, role: int) -> TipCommands:
-        height = (self._contact_height, self._contact_height)
+        p = self._params
+        height = (p.contact_height, p.contact_height)
         servo = self._servo.Eval(context)
         if not servo.active or servo.converged:
             return TipCommands(height=height)
@@ -323,14 +281,14 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
         x_axis, y_axis = motion_frame_axes(selection.y_O)
         arms = (role, 1 - role)  # arms[0] pushes P_L, arms[1] P_R
         lever = [
-            np.array([(p - selection.reference) @ x_axis, (p - selection.reference) @ y_axis])
-            for p in (selection.push.P_L, selection.push.P_R)
+            np.array([(q - selection.reference) @ x_axis, (q - selection.reference) @ y_axis])
+            for q in (selection.push.P_L, selection.push.P_R)
         ]
         state = servo.geometry.state if servo.geometry is not None else None
-        if state is not None and state.rho_bar < self._oblique_radius:
+        if state is not None and state.rho_bar < p.oblique_radius:
             v, omega, lateral = self._oblique(state, lever)
         else:
-            v, omega, lateral = c.v * self._speed_scale, c.omega, 0.0
+            v, omega, lateral = c.v * p.phases.speed_scale, c.omega, 0.0
         # (5) in metres: the servo's v (px/s) times speed_scale (m/s per px/s), omega (rad/s);
         # plus, in the oblique end game, a sideways translation of the object.
         v_FL, v_FR = finger_tip_velocities(
@@ -342,14 +300,14 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
             tips=[tools[a][1] for a in arms],
             contacts=[targets[a].contact for a in arms],
             tip_axes=[tools[a][2] for a in arms],
-            k_e=self._k_e,
+            k_e=p.k_e,
         )
         if lateral:
             for k, a in enumerate(arms):
                 shift = to_tool_frame(lateral * x_axis, *tools[a][2])
                 (v_FL, v_FR)[k][:] += shift
         fastest = max(np.linalg.norm(v_FL), np.linalg.norm(v_FR))
-        scale = min(1.0, self._max_tip_speed / fastest) if fastest > 0 else 1.0
+        scale = min(1.0, p.max_tip_speed / fastest) if fastest > 0 else 1.0
         velocity = [np.zeros(2), np.zeros(2)]
         for arm, v in zip(arms, (v_FL, v_FR), strict=True):
             if tools[arm][0]:
@@ -364,44 +322,37 @@ class ArmPusherAdapter(PushPhases, LeafSystem):
         cosine from the pushed direction, while omega = -k_phi phi_bar turns it, limited so
         that neither tip falls behind its face. Returns (forward m/s, omega rad/s, sideways
         m/s along the motion frame's x)."""
-        bearing = float(np.clip(-state.alpha_bar, -self._oblique_cone, self._oblique_cone))
-        speed = self._k_rho * state.rho_bar * self._speed_scale
+        p = self._params
+        bearing = float(np.clip(-state.alpha_bar, -p.oblique_cone, p.oblique_cone))
+        speed = p.k_rho * state.rho_bar * p.phases.speed_scale
         speed *= max(0.0, float(np.cos(-state.alpha_bar - bearing)))
         direction = rotate(np.array([0.0, 1.0]), bearing)  # motion-frame (x, y) components
         forward, lateral = speed * direction[1], speed * direction[0]
-        omega = -self._k_phi * state.phi_bar
+        omega = -p.k_phi * state.phi_bar
         arm = max(abs(lever[0][0]), abs(lever[1][0]), 1e-6)
         omega = float(np.clip(omega, -forward / arm, forward / arm))
         return forward, omega, lateral
 
     # -- events and outputs ----------------------------------------------------------------
-    def _assign_role(self, features, selection) -> int | None:
-        if not all(p.valid for p in features.pushers):
-            return None
-        return self._assign(self._tools(features), selection)
+    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
+        p = self._params
+        seen = [position if valid else None for valid, position, _ in self._tools(features)]
+        targets = point_targets(selection, radius=p.tip_radius, standoff=p.phases.standoff)
+        return assign_role(seen, targets, self._obstacle)
 
     def _calc_commands(self, context, output):
-        phase, role = self._mode_of(context)
-        output.set_value(self._compute(context, phase, role))
+        state = self.phase_state(context)
+        output.set_value(self._compute(context, state.phase, state.role))
 
     def _calc_tip_command(self, context, output, i: int):
         commands = self._commands.Eval(context)
         v = commands.velocity[i]
         output.SetFromVector([v[0], v[1], commands.height[i]])
 
-    def _calc_telemetry(self, context, output):
-        phase, role = self._mode_of(context)
-        commands = self._commands.Eval(context)
-        output.SetFromVector(
-            [
-                float(phase),
-                float(role),
-                context.get_discrete_state(self._mode).GetAtIndex(COUNT),
-                *commands.velocity[0],
-                *commands.velocity[1],
-                self._status[0].Eval(context)[2],
-                self._status[1].Eval(context)[2],
-                float(all_seen(self._features.Eval(context))),
-                context.get_discrete_state(self._mode).GetAtIndex(REASON),
-            ]
+    def _telemetry_middle(self, context, commands: TipCommands) -> tuple:
+        return (
+            *commands.velocity[0],
+            *commands.velocity[1],
+            self._status[0].Eval(context)[2],
+            self._status[1].Eval(context)[2],
         )

@@ -5,30 +5,25 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector
 
 from pushviz_drake.core.approach import (
     Phase,
     approach_command,
-    approach_targets,
-    assign_pushers,
     inflate_polygon,
     must_yield,
     retreat_command,
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.push_phases import (
+    point_targets,
+    provisional_role,
+    targets_by_pusher,
+)
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
 from pushviz_drake.perception.features import ImageFeatures
-from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 from pushviz_drake.systems.memo import declare_memo, memoized
-from pushviz_drake.systems.push_phases import (
-    COUNT,
-    REASON,
-    PushPhases,
-    all_seen,
-    initial_mode,
-)
+from pushviz_drake.systems.push_phases import PushPhaseAdapter, PushPhaseParams
 
 
 @dataclass(frozen=True)
@@ -59,6 +54,44 @@ SEARCH_TURN_RATE = 0.3
 #: Gap (m) between a pushing robot and its contact position below which the gap-closing term
 #: (``k_contact``) does nothing.
 CONTACT_DEADBAND = 0.005
+#: Margin (m) beyond a robot's radius around the object's footprint: the polygon the approach
+#: plans around.
+KHEPERA_CLEARANCE = 0.03
+
+
+@dataclass(frozen=True)
+class KheperaAdapterParams:
+    """Settings of the Khepera adapter (see ``KheperaPusherAdapter``)."""
+
+    phases: PushPhaseParams
+    #: Robot radius, wheel radius, wheel spacing (m).
+    radius: float
+    wheel_radius: float
+    axle_length: float
+    #: Heading gain of (64) (1/s) and gap-closing gain while pushing (1/s).
+    k_omega: float
+    k_contact: float
+    #: Speed caps (m/s) while pushing and during the approach.
+    max_speed: float
+    approach_speed: float
+    #: How far (m) beyond its contact position along y a pushing robot steers at.
+    aim_ahead: float
+
+    @classmethod
+    def from_scenario(cls, scenario) -> KheperaAdapterParams:
+        """From a :class:`~pushviz_drake.scenario.Scenario`'s controller and pusher settings."""
+        k, p = scenario.controller, scenario.pushers
+        return cls(
+            phases=PushPhaseParams.from_scenario(scenario),
+            radius=float(p.radius),
+            wheel_radius=float(p.wheel_radius),
+            axle_length=float(p.axle_length),
+            k_omega=float(k.k_omega),
+            k_contact=float(k.k_contact),
+            max_speed=float(k.max_speed),
+            approach_speed=float(k.approach_speed),
+            aim_ahead=float(k.aim_ahead),
+        )
 
 
 def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: float):
@@ -67,7 +100,7 @@ def wheel_speeds(v: float, omega: float, *, wheel_radius: float, axle_length: fl
     return np.array([(v - half) / wheel_radius, (v + half) / wheel_radius])
 
 
-class KheperaPusherAdapter(PushPhases, LeafSystem):
+class KheperaPusherAdapter(PushPhaseAdapter):
     """Two differential-drive pushers: approach, then push with (62)-(64).
 
     .. pydrake_system::
@@ -92,11 +125,11 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
       on (for the selector's ``reselect`` input); -1 otherwise.
     - ``telemetry``: vector, see ``KHEPERA_TELEMETRY``.
 
-    Phases (discrete state, advanced once per frame when both pushers have arrived):
+    Phases (``PhaseState``, advanced once per frame when both pushers have arrived):
     TRAVEL -> ALIGN -> CONTACT -> PUSH -> DONE (servo converged). While pushing, a stall (the
     Lyapunov value (54) not falling by ``stall_decrease`` over ``stall_window`` seconds, see
-    :mod:`pushviz_drake.core.stall`) sends the pushers to RETREAT and asks for a new selection;
-    once they are clear of the object and the new selection is there, the approach starts
+    :mod:`pushviz_drake.core.push_phases`) sends the pushers to RETREAT and asks for a new
+    selection; once they are clear of the object and the new selection is there, the approach starts
     again (TRAVEL). After ``max_reselections`` re-selections a further stall ends in STOPPED
     (robots halted), and so does losing sight of the object or of a robot for more than
     ``lost_timeout`` seconds (meanwhile a robot whose marker is not found turns slowly on the
@@ -104,9 +137,9 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     The approach is planned in the object frame, reached through the measured object
     homography (pusher markers and the object's top face share one plane). Which pusher takes
     which pushing point is decided at the start: the pairing whose longer path around the
-    object is shorter (``assign_pushers``). A robot that TRAVEL sends out from beside the
-    object keeps stepping out until it has left the planner's waypoint polygon (a second
-    discrete state, one flag per robot; see ``approach_command``).
+    object is shorter (``provisional_role``). A robot that TRAVEL sends out from
+    beside the object keeps stepping out until it has left the planner's waypoint polygon (a
+    second discrete state, one flag per robot, ``stepping_out``; see ``approach_command``).
 
     While pushing, robot i at image position p_i with heading h_i pushes point P_i:
     v_i = (v + r_ix omega) (62)-(63), with r_ix the lateral lever arm from the object's
@@ -123,115 +156,52 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
     Aiming far ahead keeps each robot pushing along y within atan(e / aim_ahead).
     """
 
-    def __init__(
-        self,
-        *,
-        period: float,
-        radius: float,
-        wheel_radius: float,
-        axle_length: float,
-        k_omega: float,
-        speed_scale: float,
-        max_speed: float,
-        approach_speed: float,
-        standoff: float,
-        footprint: np.ndarray,
-        clearance: float = 0.03,
-        k_contact: float = 0.5,
-        stall_window: float = 4.0,
-        stall_decrease: float = 0.05,
-        max_reselections: int = 3,
-        aim_ahead: float = 5.0,
-        lost_timeout: float = 5.0,
-    ):
-        super().__init__()
-        self._radius = float(radius)
-        self._wheel_radius = float(wheel_radius)
-        self._axle_length = float(axle_length)
-        self._k_omega = float(k_omega)
-        self._speed_scale = float(speed_scale)
-        self._max_speed = float(max_speed)
-        self._approach_speed = float(approach_speed)
-        self._standoff = float(standoff)
-        self._k_contact = float(k_contact)
-        self._stall_window = float(stall_window)
-        self._stall_decrease = float(stall_decrease)
-        self._max_reselections = int(max_reselections)
-        self._aim_ahead = float(aim_ahead)
-        self._lost_timeout = float(lost_timeout)
-        self._obstacle = inflate_polygon(np.asarray(footprint, float), self._radius + clearance)
-        self._features = self.DeclareAbstractInputPort(
-            name="features", model_value=AbstractValue.Make(ImageFeatures())
+    def __init__(self, *, params: KheperaAdapterParams, footprint: np.ndarray):
+        super().__init__(params.phases)
+        self._params = params
+        self._obstacle = inflate_polygon(
+            np.asarray(footprint, float), params.radius + KHEPERA_CLEARANCE
         )
-        self._selection = self.DeclareAbstractInputPort(
-            name="selection", model_value=AbstractValue.Make(SelectionStatus())
-        )
-        self._servo = self.DeclareAbstractInputPort(
-            name="servo", model_value=AbstractValue.Make(ServoOutput())
-        )
-        self._mode = self.DeclareDiscreteState(initial_mode())
         # Per pusher, 1 while TRAVEL is stepping it out from beside the object (the
         # planner's hysteresis, see approach_command).
         self._stepping = self.DeclareDiscreteState(2)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=period, offset_sec=0.0, update=self._update
-        )
-        prerequisites = {
-            self._features.ticket(),
-            self._selection.ticket(),
-            self._servo.ticket(),
-            self.xd_ticket(),
-        }
         self._memo = declare_memo(self, "last pusher commands")
-        self._commands = self.DeclareAbstractOutputPort(
-            name="pusher_commands",
-            alloc=lambda: AbstractValue.Make(PusherCommands()),
-            calc=self._calc_commands,
-            prerequisites_of_calc=prerequisites,
+        self._declare_commands(
+            "pusher_commands", PusherCommands(), self._calc_commands, columns=KHEPERA_TELEMETRY
         )
-        ticket = {self._commands.cache_entry().ticket()}
         for i in (0, 1):
             self.DeclareVectorOutputPort(
                 name=f"wheel_speeds_{i}",
                 model_value=BasicVector(2),
                 calc=lambda context, output, i=i: self._calc_wheels(context, output, i),
-                prerequisites_of_calc=ticket,
+                prerequisites_of_calc=self._commands_ticket(),
             )
-        self.DeclareVectorOutputPort(
-            name="reselect",
-            model_value=BasicVector(1),
-            calc=self._calc_reselect,
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            name="telemetry",
-            model_value=BasicVector(len(KHEPERA_TELEMETRY)),
-            calc=self._calc_telemetry,
-            prerequisites_of_calc=ticket | {self.xd_ticket()},
-        )
+
+    def stepping_out(self, context) -> tuple[bool, bool]:
+        """Per robot: TRAVEL is stepping it out from beside the object (latched)."""
+        return tuple(bool(x) for x in context.get_discrete_state(self._stepping).get_value())
 
     # -- the one place that decides what the pushers do -------------------------------------
-    def _compute(self, context, phase: Phase, role: int) -> PusherCommands:
+    def _compute(self, context, phase: Phase, role: int | None) -> PusherCommands:
         features = self._features.Eval(context)
         selection = self._selection.Eval(context).selection
         if selection is None or not features.valid or phase in (Phase.DONE, Phase.STOPPED):
             return PusherCommands()
         if phase == Phase.RETREAT:
             return self._retreat(features)
-        if role < 0:
-            role = self._assign(features, selection)
-        points = (selection.push.P_L, selection.push.P_R)
-        normals = (selection.normal_L, selection.normal_R)
+        p = self._params
+        targets = point_targets(selection, radius=p.radius, standoff=p.phases.standoff)
+        if role is None:
+            role = provisional_role(np.array(self._positions(features)), targets, self._obstacle)
         if phase == Phase.PUSH:
             return self._push(features, context, selection, role)
         v, omega, arrived = [0.0, 0.0], [0.0, 0.0], [False, False]
         stepping = [False, False]
-        latched = context.get_discrete_state(self._stepping).get_value()
+        latched = self.stepping_out(context)
         positions, headings, remaining = np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2)
         H = features.object_homography
         H_inv = invert_homography(H)
-        for robot in (0, 1):
-            which = 0 if robot == role else 1  # 0: P_L, 1: P_R
+        for robot, target in enumerate(targets_by_pusher(targets, role)):
             pusher = features.pushers[robot]
             if not pusher.valid:
                 # Its marker is not found (seen edge-on from a low camera, say): turn slowly
@@ -240,28 +210,21 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
                 continue
             position = apply_homography(H_inv, pusher.position)
             heading = unmap_direction(H, position, pusher.heading)
-            targets = approach_targets(
-                points[which],
-                normals[which],
-                selection.y_O,
-                radius=self._radius,
-                standoff=self._standoff,
-            )
             positions[robot], headings[robot] = position, heading
-            remaining[robot] = float(np.linalg.norm(targets.standoff - position))
+            remaining[robot] = float(np.linalg.norm(target.standoff - position))
             v[robot], omega[robot], arrived[robot], stepping[robot] = approach_command(
                 phase,
                 position=position,
                 heading=heading,
-                targets=targets,
+                targets=target,
                 y_O=selection.y_O,
                 obstacle=self._obstacle,
-                max_speed=self._approach_speed,
-                stepping_out=bool(latched[robot]),
+                max_speed=p.approach_speed,
+                stepping_out=latched[robot],
             )
-        if phase == Phase.TRAVEL and all(p.valid for p in features.pushers):
+        if phase == Phase.TRAVEL and all(pusher.valid for pusher in features.pushers):
             for robot, stop in enumerate(
-                must_yield(positions, headings, remaining, radius=self._radius)
+                must_yield(positions, headings, remaining, radius=p.radius)
             ):
                 if stop:
                     v[robot] = 0.0
@@ -275,29 +238,22 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
                 position = apply_homography(H_inv, pusher.position)
                 heading = unmap_direction(features.object_homography, position, pusher.heading)
                 v[robot], _, arrived[robot] = retreat_command(
-                    position, heading, self._obstacle, max_speed=self._approach_speed
+                    position, heading, self._obstacle, max_speed=self._params.approach_speed
                 )
         return PusherCommands(tuple(v), (0.0, 0.0), tuple(arrived))
 
-    def _assign(self, features: ImageFeatures, selection) -> int:
-        """Index of the pusher that takes P_L (``assign_pushers``)."""
+    @staticmethod
+    def _positions(features: ImageFeatures) -> list[np.ndarray]:
+        """Each robot's marker position in the object frame, as read (seen or not)."""
         H_inv = invert_homography(features.object_homography)
-        positions = np.array([apply_homography(H_inv, p.position) for p in features.pushers])
-        standoffs = tuple(
-            approach_targets(
-                point, normal, selection.y_O, radius=self._radius, standoff=self._standoff
-            ).standoff
-            for point, normal in (
-                (selection.push.P_L, selection.normal_L),
-                (selection.push.P_R, selection.normal_R),
-            )
-        )
-        return assign_pushers(positions, standoffs, self._obstacle)[0]
+        return [apply_homography(H_inv, p.position) for p in features.pushers]
 
     def _push(self, features: ImageFeatures, context, selection, role: int) -> PusherCommands:
         servo = self._servo.Eval(context)
         if not servo.active or servo.converged:
             return PusherCommands()
+        p = self._params
+        speed_scale = p.phases.speed_scale
         c = servo.command
         arms = selection.lever_arms
         H = features.object_homography
@@ -312,24 +268,24 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             position = apply_homography(H_inv, pusher.position)
             heading = unmap_direction(H, position, pusher.heading)
             point, normal = sides[which]
-            contact = point - self._radius * normal
-            aim = contact + self._aim_ahead * selection.y_O
+            contact = point - p.radius * normal
+            aim = contact + p.aim_ahead * selection.y_O
             alphas[which] = heading_error(position, heading, aim)
             # Only a real gap (more than the contact's compliance and the marker's noise) is
             # closed: a robot pressed into the face is not slowed.
             gap = float((contact - position) @ normal) - CONTACT_DEADBAND
-            gaps[which] = max(gap, 0.0) / self._speed_scale
+            gaps[which] = max(gap, 0.0) / speed_scale
         v_L, w_L, v_R, w_R = unicycle_commands(
             c.v,
             c.omega,
-            r_left_x=arms.left_x / self._speed_scale,
-            r_right_x=arms.right_x / self._speed_scale,
+            r_left_x=arms.left_x / speed_scale,
+            r_right_x=arms.right_x / speed_scale,
             alpha_left=alphas[0],
             alpha_right=alphas[1],
-            k_omega=self._k_omega,
+            k_omega=p.k_omega,
         )
         speeds = [
-            float(np.clip((vi + self._k_contact * gap) * self._speed_scale, 0.0, self._max_speed))
+            float(np.clip((vi + p.k_contact * gap) * speed_scale, 0.0, p.max_speed))
             for vi, gap in ((v_L, gaps[0]), (v_R, gaps[1]))
         ]
         v, omega = [0.0, 0.0], [0.0, 0.0]
@@ -338,8 +294,10 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     # -- events and outputs ------------------------------------------------------------------
-    def _assign_role(self, features, selection) -> int | None:
-        return self._assign(features, selection)
+    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
+        p = self._params
+        targets = point_targets(selection, radius=p.radius, standoff=p.phases.standoff)
+        return provisional_role(np.array(self._positions(features)), targets, self._obstacle)
 
     def _update(self, context, discrete_state):
         super()._update(context, discrete_state)
@@ -349,20 +307,20 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
         )
 
     def _calc_commands(self, context, output):
-        phase, role = self._mode_of(context)
+        state = self.phase_state(context)
         inputs = (
             self._features.Eval(context),
             self._selection.Eval(context),
             self._servo.Eval(context),
         )
-        latched = tuple(context.get_discrete_state(self._stepping).get_value())
+        numbers = (state.phase, state.role, self.stepping_out(context))
         output.set_value(
             memoized(
                 self._memo,
                 context,
                 inputs,
-                (phase, role, latched),
-                lambda: self._compute(context, phase, role),
+                numbers,
+                lambda: self._compute(context, state.phase, state.role),
             )
         )
 
@@ -372,24 +330,10 @@ class KheperaPusherAdapter(PushPhases, LeafSystem):
             wheel_speeds(
                 commands.v[i],
                 commands.omega[i],
-                wheel_radius=self._wheel_radius,
-                axle_length=self._axle_length,
+                wheel_radius=self._params.wheel_radius,
+                axle_length=self._params.axle_length,
             )
         )
 
-    def _calc_telemetry(self, context, output):
-        phase, role = self._mode_of(context)
-        commands = self._commands.Eval(context)
-        output.SetFromVector(
-            [
-                float(phase),
-                float(role),
-                context.get_discrete_state(self._mode).GetAtIndex(COUNT),
-                commands.v[0],
-                commands.omega[0],
-                commands.v[1],
-                commands.omega[1],
-                float(all_seen(self._features.Eval(context))),
-                context.get_discrete_state(self._mode).GetAtIndex(REASON),
-            ]
-        )
+    def _telemetry_middle(self, context, commands: PusherCommands) -> tuple:
+        return (commands.v[0], commands.omega[0], commands.v[1], commands.omega[1])

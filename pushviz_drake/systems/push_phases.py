@@ -1,26 +1,67 @@
-"""What the Khepera and the arm adapters share: the discrete state of their push phases and
-the small outputs read from it.
+"""What the Khepera and the arm adapters share as Drake systems: the parameters and state of
+their push phases, the input ports, the periodic phase update (decided by
+:func:`pushviz_drake.core.push_phases.next_phase_state`) and the outputs read from the state.
 
-Discrete state layout (one vector, indices below): phase, pusher index taking P_L (-1: not
-assigned), number of the selection being executed (0: none yet), start time and Lyapunov
-value of the stall window (nan: no window open), last time the object and both pushers were
-seen (nan: never), and why STOPPED was entered (an index into ``STOP_REASONS``).
+The state is a :class:`~pushviz_drake.core.push_phases.PhaseState`, kept in one discrete state
+vector (``_pack``/``_unpack`` are the only code that knows its layout) rather than in an
+abstract state: an abstract state is written by unrestricted updates, which Drake runs before
+every system's discrete updates of the same time, so the selector would see a new phase (and
+its ``reselect`` request) one frame earlier than it does with one discrete update for all.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pushviz_drake.core.approach import STOP_REASONS, Phase
-from pushviz_drake.core.stall import StallWindow, stall_step
+from pushviz_drake.core.push_phases import (
+    Frame,
+    PhaseState,
+    next_phase_state,
+    reselect_request,
+)
+from pushviz_drake.core.stall import StallWindow
 from pushviz_drake.perception.features import ImageFeatures
+from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 
-PHASE, ROLE, COUNT, WINDOW_T, WINDOW_V, SEEN, REASON = range(7)
 
+@dataclass(frozen=True)
+class PushPhaseParams:
+    """Settings of the push phases common to both robot kinds."""
 
-def initial_mode() -> np.ndarray:
-    """The discrete state at the start: travelling, nothing assigned, nothing seen."""
-    return np.array([float(Phase.TRAVEL), -1.0, 0.0, np.nan, np.nan, np.nan, 0.0])
+    #: Camera frame period (s): the phase update's period.
+    period: float
+    #: Distance (m) behind the contact position along the motion direction where a pusher
+    #: lines up before pushing.
+    standoff: float
+    #: Pusher speed per image speed (m/s per px/s).
+    speed_scale: float
+    #: Stall detection (see :mod:`pushviz_drake.core.stall`): window (s), least decrease.
+    stall_window: float
+    stall_decrease: float
+    #: Re-selections allowed after stalls before a stall STOPs.
+    max_reselections: int
+    #: Seconds without seeing the object and every pusher before STOPPED.
+    lost_timeout: float
+
+    @classmethod
+    def from_scenario(cls, scenario) -> PushPhaseParams:
+        """From a :class:`~pushviz_drake.scenario.Scenario`'s controller settings and camera
+        rate (the settings only: nothing the controller side may not know)."""
+        k = scenario.controller
+        return cls(
+            period=1.0 / scenario.camera.rate_hz,
+            standoff=float(k.approach_standoff),
+            speed_scale=float(k.speed_scale),
+            stall_window=float(k.stall_window),
+            stall_decrease=float(k.stall_decrease),
+            max_reselections=int(k.max_reselections),
+            lost_timeout=float(k.lost_timeout),
+        )
 
 
 def all_seen(features: ImageFeatures) -> bool:
@@ -28,83 +69,156 @@ def all_seen(features: ImageFeatures) -> bool:
     return features.valid and all(p.valid for p in features.pushers)
 
 
-class PushPhases:
-    """Mixin for a pusher adapter (LeafSystem) whose discrete state ``self._mode`` has the
-    layout above. The adapter provides the ports ``self._features``, ``self._selection``,
-    ``self._servo`` and ``self._commands`` (its own commands output), the settings
-    ``self._lost_timeout``, ``self._stall_window``, ``self._stall_decrease`` and
-    ``self._max_reselections``, and ``_assign_role(features, selection)``: the index of the
-    pusher that takes P_L, or None when it cannot be told yet."""
+#: Where the phase sits in the packed state (read alone by ``phase``, every simulator step).
+_PHASE_INDEX = 0
 
-    def _mode_of(self, context) -> tuple[Phase, int]:
-        mode = context.get_discrete_state(self._mode).get_value()
-        return Phase(int(mode[PHASE])), int(mode[ROLE])
 
-    def _calc_reselect(self, context, output):
-        mode = context.get_discrete_state(self._mode).get_value()
-        retreating = int(mode[PHASE]) == Phase.RETREAT
-        output.SetAtIndex(0, mode[COUNT] if retreating else -1.0)
+def _pack(state: PhaseState) -> np.ndarray:
+    window = state.window
+    return np.array(
+        [
+            float(state.phase),
+            -1.0 if state.role is None else float(state.role),
+            float(state.count),
+            np.nan if window is None else window.start_time,
+            np.nan if window is None else window.start_value,
+            np.nan if state.last_seen is None else state.last_seen,
+            float(STOP_REASONS.index(state.stop_reason)),
+        ]
+    )
 
-    def stop_reason_index(self, context) -> int:
-        """Index into STOP_REASONS of why the pushers were halted (0: they were not)."""
-        return int(context.get_discrete_state(self._mode).GetAtIndex(REASON))
 
+def _unpack(vector: np.ndarray) -> PhaseState:
+    phase, role, count, window_t, window_v, seen, reason = (float(x) for x in vector)
+    return PhaseState(
+        phase=Phase(int(phase)),
+        role=None if role < 0 else int(role),
+        count=int(count),
+        window=None if np.isnan(window_t) else StallWindow(window_t, window_v),
+        last_seen=None if np.isnan(seen) else seen,
+        stop_reason=STOP_REASONS[int(reason)],
+    )
+
+
+class PushPhaseAdapter(LeafSystem):
+    """Base of a pusher adapter: the ``features``, ``selection`` and ``servo`` input ports,
+    the phase state and its periodic update, and the ``reselect`` and ``telemetry`` outputs.
+
+    A subclass declares its commands output with :meth:`_declare_commands` (a value with an
+    ``arrived`` tuple, one flag per pusher; other outputs computed from it depend on
+    :meth:`_commands_ticket`) and provides ``_assign_role(features, selection)``
+    (the pusher taking P_L, None while it cannot be told) and
+    ``_telemetry_middle(context, commands)`` (its own telemetry columns, between the shared
+    ``phase, role_of_left_point, selection_count`` and ``seen, stop_reason``)."""
+
+    def __init__(self, phases: PushPhaseParams):
+        super().__init__()
+        self._phases = phases
+        self._features = self.DeclareAbstractInputPort(
+            name="features", model_value=AbstractValue.Make(ImageFeatures())
+        )
+        self._selection = self.DeclareAbstractInputPort(
+            name="selection", model_value=AbstractValue.Make(SelectionStatus())
+        )
+        self._servo = self.DeclareAbstractInputPort(
+            name="servo", model_value=AbstractValue.Make(ServoOutput())
+        )
+        self._state = self.DeclareDiscreteState(_pack(PhaseState.initial()))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=phases.period, offset_sec=0.0, update=self._update
+        )
+        self._commands = None
+
+    def _declare_commands(self, name: str, model, calc, *, columns: tuple, extra_inputs=()):
+        """The commands output (abstract, ``model`` its initial value, computed by ``calc``
+        from the three inputs, ``extra_inputs`` and the state), then ``reselect`` and
+        ``telemetry`` (``columns``: its names)."""
+        inputs = (self._features, self._selection, self._servo, *extra_inputs)
+        prerequisites = {port.ticket() for port in inputs} | {self.xd_ticket()}
+        self._commands = self.DeclareAbstractOutputPort(
+            name=name,
+            alloc=lambda: AbstractValue.Make(model),
+            calc=calc,
+            prerequisites_of_calc=prerequisites,
+        )
+        self.DeclareVectorOutputPort(
+            name="reselect",
+            model_value=BasicVector(1),
+            calc=lambda context, output: output.SetAtIndex(
+                0, float(reselect_request(self.phase_state(context)))
+            ),
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            name="telemetry",
+            model_value=BasicVector(len(columns)),
+            calc=self._calc_telemetry,
+            prerequisites_of_calc=prerequisites | {self._commands.cache_entry().ticket()},
+        )
+
+    def _commands_ticket(self) -> set:
+        return {self._commands.cache_entry().ticket()}
+
+    # -- the state, read by the run loop and the outputs -------------------------------------
+    def phase_state(self, context) -> PhaseState:
+        """The push's state in ``context``."""
+        return _unpack(context.get_discrete_state(self._state).get_value())
+
+    def set_phase_state(self, context, state: PhaseState) -> None:
+        """Put the push in ``context`` into ``state`` (to start it elsewhere than TRAVEL)."""
+        context.get_mutable_discrete_state(self._state).SetFromVector(_pack(state))
+
+    def phase(self, context) -> Phase:
+        """The current phase."""
+        return Phase(int(context.get_discrete_state(self._state).GetAtIndex(_PHASE_INDEX)))
+
+    def stop_reason(self, context) -> str:
+        """Why the pushers were halted (one of ``STOP_REASONS``; "" while they were not)."""
+        return self.phase_state(context).stop_reason
+
+    # -- the periodic update ----------------------------------------------------------------
     def _update(self, context, discrete_state):
-        """The periodic phase update: lost-sight halt, phase advance, stall detection and
-        re-selection, and the pusher roles (``_assign_role``)."""
-        mode = context.get_discrete_state(self._mode).get_value().copy()
-        phase, role, count = Phase(int(mode[PHASE])), int(mode[ROLE]), int(mode[COUNT])
+        """Lost-sight halt, phase advance, stall detection and re-selection, and the roles
+        (``next_phase_state``), from this frame's inputs and commands."""
+        state = self.phase_state(context)
+        if state.phase in (Phase.DONE, Phase.STOPPED):
+            return
         status = self._selection.Eval(context)
-        selection = status.selection
         features = self._features.Eval(context)
-        if phase in (Phase.DONE, Phase.STOPPED):
-            return
-        now = context.get_time()
-        if all_seen(features):
-            mode[SEEN] = now
-        elif now - (0.0 if np.isnan(mode[SEEN]) else mode[SEEN]) > self._lost_timeout:
-            # Out of sight too long (the object or a robot left the image, or is hidden):
-            # halt rather than act on stale or missing features.
-            mode[PHASE] = float(Phase.STOPPED)
-            mode[REASON] = float(STOP_REASONS.index("lost sight"))
-            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-            return
-        if selection is None or not features.valid:
-            discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
-            return
-        arrived = all(self._commands.Eval(context).arrived)  # this frame's commands
-        if count == 0:
-            count = status.count
         servo = self._servo.Eval(context)
-        if servo.converged:
-            phase = Phase.DONE
-        elif phase == Phase.RETREAT:
-            if arrived and status.count > count:
-                phase, role, count = Phase.TRAVEL, -1, status.count
-        elif phase == Phase.PUSH:
-            window = (
-                None
-                if np.isnan(mode[WINDOW_T])
-                else StallWindow(mode[WINDOW_T], mode[WINDOW_V])
-            )
-            window, stalled = stall_step(
-                window,
-                now,
-                servo.lyapunov,
-                duration=self._stall_window,
-                min_decrease=self._stall_decrease,
-            )
-            mode[WINDOW_T], mode[WINDOW_V] = window.start_time, window.start_value
-            if stalled:
-                reselections = status.count - 1
-                phase = Phase.RETREAT if reselections < self._max_reselections else Phase.STOPPED
-                if phase == Phase.STOPPED:
-                    mode[REASON] = float(STOP_REASONS.index("stalled"))
-                mode[WINDOW_T : WINDOW_V + 1] = np.nan
-        elif arrived:  # TRAVEL, ALIGN, CONTACT
-            phase = Phase(int(phase) + 1)
-        if role < 0 and phase != Phase.RETREAT:
-            assigned = self._assign_role(features, selection)
-            role = role if assigned is None else assigned
-        mode[PHASE], mode[ROLE], mode[COUNT] = float(phase), float(role), float(count)
-        discrete_state.get_mutable_vector(self._mode).SetFromVector(mode)
+        frame = Frame(
+            time=context.get_time(),
+            object_seen=features.valid,
+            all_seen=all_seen(features),
+            selected=status.selection is not None,
+            selection_count=status.count,
+            arrived=all(self._commands.Eval(context).arrived),
+            converged=servo.converged,
+            lyapunov=servo.lyapunov,
+        )
+        p = self._phases
+        new = next_phase_state(
+            state,
+            frame,
+            stall_window=p.stall_window,
+            stall_decrease=p.stall_decrease,
+            max_reselections=p.max_reselections,
+            lost_timeout=p.lost_timeout,
+            assign_role=lambda: self._assign_role(features, status.selection),
+        )
+        discrete_state.get_mutable_vector(self._state).SetFromVector(_pack(new))
+
+    # -- telemetry --------------------------------------------------------------------------
+    def _calc_telemetry(self, context, output):
+        state = self.phase_state(context)
+        commands = self._commands.Eval(context)
+        output.SetFromVector(
+            [
+                float(state.phase),
+                -1.0 if state.role is None else float(state.role),
+                float(state.count),
+                *self._telemetry_middle(context, commands),
+                float(all_seen(self._features.Eval(context))),
+                float(STOP_REASONS.index(state.stop_reason)),
+            ]
+        )

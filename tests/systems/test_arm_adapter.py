@@ -3,6 +3,7 @@ pushing tip velocities (5), (65)-(67) in each tool's own frame."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,10 +13,12 @@ from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.control_law import Gains, ObjectCommand
 from pushviz_drake.core.image_state import ImageState
 from pushviz_drake.core.kinematic_loop import pose_matrix
+from pushviz_drake.core.push_phases import PhaseState
 from pushviz_drake.core.selection import ServoGeometry, select_task
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
-from pushviz_drake.systems.arm import ArmPusherAdapter
+from pushviz_drake.systems.arm import ArmAdapterParams, ArmPusherAdapter
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
+from pushviz_drake.systems.push_phases import PushPhaseParams
 
 BOX = np.array([[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]])
 SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
@@ -25,20 +28,31 @@ CONTACT_HEIGHT, TRAVEL_HEIGHT = 0.05, 0.14
 TIP_RADIUS = 0.02
 
 
-def _adapter(**oblique):
-    return ArmPusherAdapter(
-        **oblique,
+PARAMS = ArmAdapterParams(
+    phases=PushPhaseParams(
         period=0.04,
-        tip_radius=TIP_RADIUS,
-        k_e=K_E,
-        speed_scale=SPEED_SCALE,
-        max_tip_speed=0.05,
-        approach_speed=0.06,
         standoff=0.03,
-        contact_height=CONTACT_HEIGHT,
-        travel_height=TRAVEL_HEIGHT,
-        footprint=BOX,
-    )
+        speed_scale=SPEED_SCALE,
+        stall_window=4.0,
+        stall_decrease=0.05,
+        max_reselections=3,
+        lost_timeout=5.0,
+    ),
+    tip_radius=TIP_RADIUS,
+    k_e=K_E,
+    max_tip_speed=0.05,
+    approach_speed=0.06,
+    contact_height=CONTACT_HEIGHT,
+    travel_height=TRAVEL_HEIGHT,
+    oblique_radius=0.0,
+    oblique_cone=0.0,
+    k_rho=0.0,
+    k_phi=0.0,
+)
+
+
+def _adapter(**oblique):
+    return ArmPusherAdapter(params=dataclasses.replace(PARAMS, **oblique), footprint=BOX)
 
 
 def _selection(H):
@@ -76,8 +90,9 @@ def _context(adapter, tips, *, phase, servo=None, heights=(CONTACT_HEIGHT,) * 2)
         adapter.GetInputPort(f"arm_status_{i}").FixValue(
             context, np.array([heights[i], 1.0, 0.0, 0.3])
         )
-    context.get_mutable_discrete_state(0).SetFromVector([float(phase), 0.0, 1.0, np.nan,
-                                                         np.nan, np.nan, 0.0])
+    adapter.set_phase_state(
+        context, PhaseState(phase, role=0, count=1, window=None, last_seen=None, stop_reason="")
+    )
     return context, selection
 
 

@@ -14,27 +14,41 @@ from pushviz_drake.core.kinematic_loop import pose_matrix
 from pushviz_drake.core.selection import select_task
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
-from pushviz_drake.systems.khepera import SEARCH_TURN_RATE, KheperaPusherAdapter
+from pushviz_drake.systems.khepera import (
+    SEARCH_TURN_RATE,
+    KheperaAdapterParams,
+    KheperaPusherAdapter,
+)
+from pushviz_drake.systems.push_phases import PushPhaseParams
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
 LOST_TIMEOUT = 2.0
 
 
-def _adapter():
-    return KheperaPusherAdapter(
+PARAMS = KheperaAdapterParams(
+    phases=PushPhaseParams(
         period=0.1,
-        radius=0.065,
-        wheel_radius=0.02,
-        axle_length=0.105,
-        k_omega=2.0,
-        speed_scale=0.001,
-        max_speed=0.1,
-        approach_speed=0.1,
         standoff=0.12,
-        footprint=BOX,
+        speed_scale=0.001,
+        stall_window=4.0,
+        stall_decrease=0.05,
+        max_reselections=3,
         lost_timeout=LOST_TIMEOUT,
-    )
+    ),
+    radius=0.065,
+    wheel_radius=0.02,
+    axle_length=0.105,
+    k_omega=2.0,
+    k_contact=0.5,
+    max_speed=0.1,
+    approach_speed=0.1,
+    aim_ahead=5.0,
+)
+
+
+def _adapter():
+    return KheperaPusherAdapter(params=PARAMS, footprint=BOX)
 
 
 def _inputs(second_robot_seen: bool):
@@ -70,7 +84,7 @@ def _run(second_robot_seen: bool, seconds: float):
     adapter.GetInputPort("selection").FixValue(context, status)
     adapter.GetInputPort("servo").FixValue(context, ServoOutput())
     simulator.AdvanceTo(seconds)
-    phase = Phase(int(context.get_discrete_state(0).GetAtIndex(0)))
+    phase = adapter.phase(context)
     return phase, adapter.GetOutputPort("pusher_commands").Eval(context)
 
 
@@ -91,3 +105,4 @@ def test_a_robot_unseen_for_longer_than_the_timeout_halts_both():
     phase, commands = _run(second_robot_seen=False, seconds=LOST_TIMEOUT + 0.5)
     assert phase == Phase.STOPPED
     assert commands.v == (0.0, 0.0) and commands.omega == (0.0, 0.0)
+

@@ -23,6 +23,8 @@ CONTROLLER_SIDE = [
     "systems/controller.py",
     "systems/khepera.py",
     "systems/arm.py",
+    "systems/push_phases.py",
+    "core/push_phases.py",
     "core/selection.py",
     "core/approach.py",
     "core/stall.py",
@@ -50,13 +52,38 @@ FORBIDDEN = (
 
 
 def _imports(path: Path) -> set[str]:
+    """Every module ``path`` imports, lazily or not, except in a ``from_scenario``: the
+    translation of a Scenario's settings into a system's parameters, before any simulation
+    (the system itself is given only the parameters)."""
+    tree = ast.parse(path.read_text())
+    translation = {
+        id(inner)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef) and node.name == "from_scenario"
+        for inner in ast.walk(node)
+    }
     names = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(tree):
+        if id(node) in translation:
+            continue
         if isinstance(node, ast.Import):
             names.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module)
     return names
+
+
+def test_the_import_check_sees_lazy_imports_except_a_from_scenario(tmp_path):
+    source = tmp_path / "module.py"
+    source.write_text(
+        "class P:\n"
+        "    @classmethod\n"
+        "    def from_scenario(cls, s):\n"
+        "        from pushviz_drake.scenario import pushing_mu\n"
+        "def run():\n"
+        "    from pushviz_drake.scene.builder import add_push_scene\n"
+    )
+    assert _imports(source) == {"pushviz_drake.scene.builder"}
 
 
 @pytest.mark.parametrize("relative", CONTROLLER_SIDE)
