@@ -9,14 +9,9 @@ import numpy as np
 from pydrake.systems.framework import BasicVector
 
 from pushviz_drake.core.angles import motion_frame_axes, rotate
-from pushviz_drake.core.approach import CONTACT_TOLERANCE, Phase, inflate_polygon
+from pushviz_drake.core.approach import CONTACT_TOLERANCE, Phase
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
-from pushviz_drake.core.push_phases import (
-    assign_role,
-    point_targets,
-    provisional_role,
-    targets_by_pusher,
-)
+from pushviz_drake.core.push_phases import provisional_role, targets_by_pusher
 from pushviz_drake.core.pusher_kinematics import finger_tip_velocities
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
@@ -176,11 +171,10 @@ class ArmPusherAdapter(PushPhaseAdapter):
     """
 
     def __init__(self, *, params: ArmAdapterParams, footprint: np.ndarray):
-        super().__init__(params.phases)
-        self._params = params
-        self._obstacle = inflate_polygon(
-            np.asarray(footprint, float), params.tip_radius + ARM_CLEARANCE
+        super().__init__(
+            params.phases, radius=params.tip_radius, footprint=footprint, clearance=ARM_CLEARANCE
         )
+        self._params = params
         self._status = tuple(
             self.DeclareVectorInputPort(name=f"arm_status_{i}", size=4) for i in (0, 1)
         )
@@ -233,7 +227,7 @@ class ArmPusherAdapter(PushPhaseAdapter):
             up = (p.travel_height, p.travel_height)
             arrived = tuple(abs(h - p.travel_height) < HEIGHT_TOLERANCE for h in heights)
             return TipCommands(height=up, arrived=arrived)
-        by_point = point_targets(selection, radius=p.tip_radius, standoff=p.phases.standoff)
+        by_point = self._targets(selection)
         if role is None:
             positions = np.array([tool[1] for tool in tools])
             role = provisional_role(positions, by_point, self._obstacle)
@@ -334,12 +328,6 @@ class ArmPusherAdapter(PushPhaseAdapter):
         return forward, omega, lateral
 
     # -- events and outputs ----------------------------------------------------------------
-    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
-        p = self._params
-        seen = [position if valid else None for valid, position, _ in self._tools(features)]
-        targets = point_targets(selection, radius=p.tip_radius, standoff=p.phases.standoff)
-        return assign_role(seen, targets, self._obstacle)
-
     def _calc_commands(self, context, output):
         state = self.phase_state(context)
         output.set_value(self._compute(context, state.phase, state.role))

@@ -10,16 +10,11 @@ from pydrake.systems.framework import BasicVector
 from pushviz_drake.core.approach import (
     Phase,
     approach_command,
-    inflate_polygon,
     must_yield,
     retreat_command,
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
-from pushviz_drake.core.push_phases import (
-    point_targets,
-    provisional_role,
-    targets_by_pusher,
-)
+from pushviz_drake.core.push_phases import provisional_role, targets_by_pusher
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.memo import declare_memo, memoized
@@ -136,8 +131,9 @@ class KheperaPusherAdapter(PushPhaseAdapter):
     spot during the approach, at ``SEARCH_TURN_RATE``, and is not driven).
     The approach is planned in the object frame, reached through the measured object
     homography (pusher markers and the object's top face share one plane). Which pusher takes
-    which pushing point is decided at the start: the pairing whose longer path around the
-    object is shorter (``provisional_role``). A robot that TRAVEL sends out from
+    which pushing point is decided at the start, once both robots are seen: the pairing whose
+    longer path around the object is shorter (``assign_role``; until then each frame's
+    commands use that pairing from the positions as read). A robot that TRAVEL sends out from
     beside the object keeps stepping out until it has left the planner's waypoint polygon (a
     second discrete state, one flag per robot, ``stepping_out``; see ``approach_command``).
 
@@ -157,11 +153,10 @@ class KheperaPusherAdapter(PushPhaseAdapter):
     """
 
     def __init__(self, *, params: KheperaAdapterParams, footprint: np.ndarray):
-        super().__init__(params.phases)
-        self._params = params
-        self._obstacle = inflate_polygon(
-            np.asarray(footprint, float), params.radius + KHEPERA_CLEARANCE
+        super().__init__(
+            params.phases, radius=params.radius, footprint=footprint, clearance=KHEPERA_CLEARANCE
         )
+        self._params = params
         # Per pusher, 1 while TRAVEL is stepping it out from beside the object (the
         # planner's hysteresis, see approach_command).
         self._stepping = self.DeclareDiscreteState(2)
@@ -190,7 +185,7 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         if phase == Phase.RETREAT:
             return self._retreat(features)
         p = self._params
-        targets = point_targets(selection, radius=p.radius, standoff=p.phases.standoff)
+        targets = self._targets(selection)
         if role is None:
             role = provisional_role(np.array(self._positions(features)), targets, self._obstacle)
         if phase == Phase.PUSH:
@@ -294,10 +289,6 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     # -- events and outputs ------------------------------------------------------------------
-    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
-        p = self._params
-        targets = point_targets(selection, radius=p.radius, standoff=p.phases.standoff)
-        return provisional_role(np.array(self._positions(features)), targets, self._obstacle)
 
     def _update(self, context, discrete_state):
         super()._update(context, discrete_state)

@@ -17,11 +17,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pushviz_drake.core.approach import STOP_REASONS, Phase
+from pushviz_drake.core.approach import STOP_REASONS, Phase, inflate_polygon
+from pushviz_drake.core.homography import apply_homography, invert_homography
 from pushviz_drake.core.push_phases import (
     Frame,
     PhaseState,
+    assign_role,
     next_phase_state,
+    point_targets,
     reselect_request,
 )
 from pushviz_drake.core.stall import StallWindow
@@ -104,16 +107,23 @@ class PushPhaseAdapter(LeafSystem):
     """Base of a pusher adapter: the ``features``, ``selection`` and ``servo`` input ports,
     the phase state and its periodic update, and the ``reselect`` and ``telemetry`` outputs.
 
+    ``radius``: the pushers' (m); the approach plans around ``footprint`` (the object's, in its
+    own frame) grown by ``radius + clearance`` (``self._obstacle``). The role (the pusher
+    taking P_L) is assigned once both pushers are seen (``assign_role``).
+
     A subclass declares its commands output with :meth:`_declare_commands` (a value with an
     ``arrived`` tuple, one flag per pusher; other outputs computed from it depend on
-    :meth:`_commands_ticket`) and provides ``_assign_role(features, selection)``
-    (the pusher taking P_L, None while it cannot be told) and
-    ``_telemetry_middle(context, commands)`` (its own telemetry columns, between the shared
-    ``phase, role_of_left_point, selection_count`` and ``seen, stop_reason``)."""
+    :meth:`_commands_ticket`) and provides ``_telemetry_middle(context, commands)`` (its own
+    telemetry columns, between the shared ``phase, role_of_left_point, selection_count`` and
+    ``seen, stop_reason``)."""
 
-    def __init__(self, phases: PushPhaseParams):
+    def __init__(
+        self, phases: PushPhaseParams, *, radius: float, footprint: np.ndarray, clearance: float
+    ):
         super().__init__()
         self._phases = phases
+        self._radius = radius
+        self._obstacle = inflate_polygon(np.asarray(footprint, float), radius + clearance)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
@@ -177,6 +187,18 @@ class PushPhaseAdapter(LeafSystem):
         return self.phase_state(context).stop_reason
 
     # -- the periodic update ----------------------------------------------------------------
+    def _targets(self, selection):
+        """Approach targets of (P_L, P_R) for these pushers."""
+        return point_targets(selection, radius=self._radius, standoff=self._phases.standoff)
+
+    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
+        H_inv = invert_homography(features.object_homography)
+        seen = [
+            apply_homography(H_inv, pusher.position) if pusher.valid else None
+            for pusher in features.pushers
+        ]
+        return assign_role(seen, self._targets(selection), self._obstacle)
+
     def _update(self, context, discrete_state):
         """Lost-sight halt, phase advance, stall detection and re-selection, and the roles
         (``next_phase_state``), from this frame's inputs and commands."""

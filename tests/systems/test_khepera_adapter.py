@@ -106,3 +106,51 @@ def test_a_robot_unseen_for_longer_than_the_timeout_halts_both():
     assert phase == Phase.STOPPED
     assert commands.v == (0.0, 0.0) and commands.omega == (0.0, 0.0)
 
+
+def _role_after(first_frames_robot_1_seen: bool) -> tuple:
+    """The role in the state after 0.55 s with robot 1 seen or not (then 0.3 s seen).
+
+    The object at (-0.5, -0.3), the target 0.9 m along +x; robot 0 at (-1.2, -0.4), robot 1
+    at (-1.2, -0.7) in W, both behind the box's -x face, 0 the nearer to P_L (left of +x).
+    Unseen, robot 1 reads at the image origin, W (0, 0): behind the box's far face, on P_L's
+    side."""
+    H = SCALE @ pose_matrix((-0.5, -0.3, 0.0))
+    selection = select_task(
+        H,
+        SCALE @ pose_matrix((0.4, -0.3, 0.0)),
+        BOX,
+        gains=Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4),
+        mu=0.5,
+        delta_gamma=math.radians(10.0),
+        margin=math.radians(5.0),
+        directions="face_normal",
+        pusher_radius=0.065,
+    )
+    robot_0 = PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, -0.4), heading=(1.0, 0))
+    robot_1 = PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, -0.7), heading=(1.0, 0))
+    adapter = _adapter()
+    simulator = Simulator(adapter)
+    context = simulator.get_mutable_context()
+    features = ImageFeatures(valid=True, object_homography=H, pushers=(robot_0, robot_1))
+    unseen = ImageFeatures(valid=True, object_homography=H, pushers=(robot_0, PusherFeatures()))
+    adapter.GetInputPort("features").FixValue(
+        context, features if first_frames_robot_1_seen else unseen
+    )
+    adapter.GetInputPort("selection").FixValue(
+        context, SelectionStatus(selection=selection, message="selected", count=1)
+    )
+    adapter.GetInputPort("servo").FixValue(context, ServoOutput())
+    simulator.AdvanceTo(0.55)
+    early = adapter.phase_state(context).role
+    adapter.GetInputPort("features").FixValue(context, features)
+    simulator.AdvanceTo(0.85)
+    return early, adapter.phase_state(context).role
+
+
+def test_the_roles_wait_until_both_robots_are_seen():
+    # Seen from the start: robot 0, the nearer to P_L, takes it.
+    assert _role_after(first_frames_robot_1_seen=True) == (0, 0)
+    # Robot 1 unseen at first: its reading (the image origin, behind the box on P_L's side)
+    # would send robot 0 round to P_R; no role is given until robot 1 is seen, and then the
+    # same as above.
+    assert _role_after(first_frames_robot_1_seen=False) == (None, 0)
