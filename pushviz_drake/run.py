@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from pushviz_drake.core.approach import STOP_REASONS, Phase
+from pushviz_drake.core.approach import Phase
 from pushviz_drake.diagram import build_diagram
 from pushviz_drake.result import RunResult
 from pushviz_drake.robots import robot_kind
@@ -101,12 +101,12 @@ def run_scenario(
 
     def monitor(root_context):
         t = root_context.get_time()
-        phase = adapter_context.get_discrete_state(0).GetAtIndex(0)  # a Phase, as a float
+        phase = adapter.phase(adapter_context)
         if progress:
             row = controller.GetOutputPort("telemetry").Eval(
                 controller.GetMyContextFromRoot(root_context)
             )
-            report(t, Phase(int(phase)), row[2], row[4])
+            report(t, phase, row[2], row[4])
         if phase == Phase.DONE:
             if not done_at:
                 done_at.append(t)
@@ -146,7 +146,7 @@ def run_scenario(
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
         termination="converged" if done_at else "stopped" if stopped_at else "timeout",
-        stop_reason=STOP_REASONS[int(adapter.stop_reason_index(adapter_context))],
+        stop_reason=adapter.stop_reason(adapter_context),
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,

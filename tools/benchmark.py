@@ -26,6 +26,7 @@ within one run.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -71,6 +72,7 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     from pydrake.systems.framework import DiagramBuilder
 
     from pushviz_drake.core.approach import Phase
+    from pushviz_drake.core.push_phases import PhaseState
     from pushviz_drake.core.selection import select_task
     from pushviz_drake.perception.extract import MarkerDetector, extract_features
     from pushviz_drake.robots import robot_kind
@@ -106,8 +108,9 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     c_ctx, a_ctx = controller.CreateDefaultContext(), adapter.CreateDefaultContext()
     controller.GetInputPort("selection").FixValue(c_ctx, status)
     adapter.GetInputPort("selection").FixValue(a_ctx, status)
-    a_ctx.get_mutable_discrete_state(0).SetAtIndex(0, float(Phase.PUSH))
-    a_ctx.get_mutable_discrete_state(0).SetAtIndex(1, 0.0)
+    adapter.set_phase_state(
+        a_ctx, dataclasses.replace(PhaseState.initial(), phase=Phase.PUSH, role=0)
+    )
     extract_ms, control_ms = [], []
     for _ in range(2):  # the first pass warms caches up and is not counted
         extract_ms.clear()

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from pushviz_drake.robots.base import Drivers, RobotKind, RobotParts
-from pushviz_drake.scenario import Scenario, pushing_mu
+from pushviz_drake.scenario import Scenario
 from pushviz_drake.scene.table import DUAL_ARM_TABLE_SIZE
 
 
@@ -118,30 +116,10 @@ class DualArm(RobotKind):
 
     # -- controller -------------------------------------------------------------------------
     def make_adapter(self, scenario: Scenario, *, footprint: np.ndarray):
-        from pushviz_drake.scene.dual_arm import contact_height  # noqa: PLC0415
-        from pushviz_drake.systems.arm import ArmPusherAdapter  # noqa: PLC0415
+        from pushviz_drake.systems.arm import ArmAdapterParams, ArmPusherAdapter  # noqa: PLC0415
 
-        k, a = scenario.controller, scenario.arms
-        return ArmPusherAdapter(
-            period=1.0 / scenario.camera.rate_hz,
-            tip_radius=a.tip_radius,
-            k_e=a.k_e,
-            speed_scale=k.speed_scale,
-            max_tip_speed=a.max_tip_speed,
-            approach_speed=a.approach_speed,
-            standoff=k.approach_standoff,
-            contact_height=contact_height(a, scenario.object.height),
-            travel_height=a.travel_height,
-            footprint=footprint,
-            stall_window=k.stall_window,
-            stall_decrease=k.stall_decrease,
-            max_reselections=k.max_reselections,
-            lost_timeout=k.lost_timeout,
-            oblique_radius=k.terminal_radius_px if a.oblique_end_game else 0.0,
-            oblique_cone=math.atan(pushing_mu(scenario)),
-            k_rho=k.k_rho,
-            k_phi=k.k_phi,
-        )
+        params = ArmAdapterParams.from_scenario(scenario)
+        return ArmPusherAdapter(params=params, footprint=footprint)
 
     def plot_commands(self, fig, grid, result) -> None:
         from pushviz_drake.viz.command_plots import plot_tip_velocities  # noqa: PLC0415

@@ -141,27 +141,10 @@ class Khepera(RobotKind):
 
     # -- controller -------------------------------------------------------------------------
     def make_adapter(self, scenario: Scenario, *, footprint: np.ndarray):
-        from pushviz_drake.systems.khepera import KheperaPusherAdapter  # noqa: PLC0415
+        from pushviz_drake.systems.khepera import KheperaAdapterParams, KheperaPusherAdapter  # noqa: PLC0415
 
-        k, p = scenario.controller, scenario.pushers
-        return KheperaPusherAdapter(
-            period=1.0 / scenario.camera.rate_hz,
-            radius=p.radius,
-            wheel_radius=p.wheel_radius,
-            axle_length=p.axle_length,
-            k_omega=k.k_omega,
-            k_contact=k.k_contact,
-            speed_scale=k.speed_scale,
-            max_speed=k.max_speed,
-            approach_speed=k.approach_speed,
-            standoff=k.approach_standoff,
-            footprint=footprint,
-            stall_window=k.stall_window,
-            stall_decrease=k.stall_decrease,
-            max_reselections=k.max_reselections,
-            aim_ahead=k.aim_ahead,
-            lost_timeout=k.lost_timeout,
-        )
+        params = KheperaAdapterParams.from_scenario(scenario)
+        return KheperaPusherAdapter(params=params, footprint=footprint)
 
     def plot_commands(self, fig, grid, result) -> None:
         from pushviz_drake.viz.command_plots import plot_wheel_commands  # noqa: PLC0415
