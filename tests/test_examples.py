@@ -1,5 +1,5 @@
 """Every example runs: each scenario file (briefly, in its own mode: the Khepera ones
-rendered) and the hand-built diagrams."""
+rendered) and the hand-built diagram, which builds exactly what the CLI runs."""
 
 from __future__ import annotations
 
@@ -40,31 +40,43 @@ def test_example_scenario_runs(path):
     assert moved > 0.01
 
 
-@pytest.mark.timeout(600)
-def test_the_hand_built_diagram_runs_like_the_library_one(capsys):
+def _hand_built():
     spec = importlib.util.spec_from_file_location("build_by_hand", EXAMPLES / "build_by_hand.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--duration", str(SMOKE_DURATION)]) == 0
-    out = capsys.readouterr().out
-    assert "final error:" in out
-    printed = [line for line in out.splitlines() if line.startswith("t =   1.0 s")]
-    rho_by_hand = float(printed[0].split("rho_bar =")[1].split("px")[0])
-    # The same scenario through run_scenario: the same image state after 1 s.
-    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
-    scenario.duration = SMOKE_DURATION
+    return module
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize(
+    "example",
+    ["khepera_fig12.yaml", pytest.param("dual_arm_fig15.yaml", marks=pytest.mark.long)],
+)
+def test_the_hand_built_diagram_is_the_system_the_cli_runs(example):
+    """examples/build_by_hand.py, run for as long as run_scenario ran (to convergence and
+    the settling second), logs the same servo telemetry and the same true poses at every
+    frame, to the last bit (projected mode)."""
+    scenario = load_scenario(EXAMPLES / example)
+    scenario.mode = "projected"
     result = run_scenario(scenario)
-    rho = result.column("rho_bar")[list(np.round(result.times, 6)).index(1.0)]
-    assert rho_by_hand == pytest.approx(rho, abs=0.05)
+    assert result.termination == "converged"
+    logs = _hand_built().simulate(
+        scenario, duration=result.sim_time, log_period=1.0 / scenario.camera.rate_hz
+    )
+    np.testing.assert_array_equal(logs["servo"].sample_times(), result.times)
+    np.testing.assert_array_equal(logs["servo"].data().T, result.controller)
+    truth = logs["truth"].data().T
+    np.testing.assert_array_equal(truth[:, :3], result.object_poses)
+    np.testing.assert_array_equal(truth[:, 3:].reshape(result.pusher_poses.shape),
+                                  result.pusher_poses)
 
 
 @pytest.mark.timeout(600)
-def test_the_hand_built_dual_arm_diagram_runs(capsys):
-    path = EXAMPLES / "build_dual_arm_by_hand.py"
-    spec = importlib.util.spec_from_file_location("build_dual_arm_by_hand", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    assert module.main(["--duration", str(SMOKE_DURATION)]) == 0
+def test_the_hand_built_dual_arm_diagram_starts_at_the_papers_image_state(capsys):
+    assert _hand_built().main(
+        [str(EXAMPLES / "dual_arm_fig15.yaml"), "--duration", str(SMOKE_DURATION)]
+    ) == 0
     out = capsys.readouterr().out
     assert "final error:" in out
     rho = float(out.splitlines()[1].split("rho_bar =")[1].split("px")[0])
