@@ -9,6 +9,7 @@ import numpy as np
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.dubins import dubins_length
 from pushviz_drake.core.polygon import edge_distances
+from pushviz_drake.robots import robot_kind
 
 #: A pushing robot whose body is further than this (m) from the object has lost contact.
 CONTACT_GAP = 0.01
@@ -106,7 +107,7 @@ def run_metrics(result) -> dict:
         reference_path = path_length(
             body_point_path(result.object_poses, result.selection.reference)
         )
-    radius = s.arms.tip_radius if s.robots == "dual_arm" else s.pushers.radius
+    radius = robot_kind(s).pusher_radius(s)
     contact_loss = contact_loss_time(
         result.times, result.column("phase"), result.object_poses, result.pusher_poses,
         result.footprint, radius,

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario import Pose2d, Scenario, ScenarioError
 from pushviz_drake.scenario_io import load_scenario, load_typed_file, validate_scenario
 
@@ -125,7 +126,7 @@ def generate(config: GeneratorConfig, *, root: Path, suite_name: str) -> list[Sc
                 check_layout(s, footprint)
             except ScenarioError:
                 continue
-            if s.robots != "dual_arm" and not _robots_on_table(s):
+            if not _robots_on_table(s):
                 continue
             out.append(s)
             break
@@ -138,13 +139,16 @@ def generate(config: GeneratorConfig, *, root: Path, suite_name: str) -> list[Sc
 
 
 def _robots_on_table(s: Scenario) -> bool:
-    """Both robot starts on the table top, and not touching each other (2 cm to spare)."""
-    from pushviz_drake.scene.table import TABLE_SIZE  # noqa: PLC0415
-
-    r = s.pushers.radius
-    starts = (s.pushers.left_start, s.pushers.right_start)
+    """The robots' start poses (for kinds that have them) on the table top, and not touching
+    each other (2 cm to spare)."""
+    kind = robot_kind(s)
+    starts = kind.start_poses(s)
+    if not starts:
+        return True
+    r = kind.pusher_radius(s)
+    table = kind.table_size
     on_table = all(
-        abs(p.x) <= 0.5 * TABLE_SIZE[0] - r and abs(p.y) <= 0.5 * TABLE_SIZE[1] - r
+        abs(p.x) <= 0.5 * table[0] - r and abs(p.y) <= 0.5 * table[1] - r
         for p in starts
     )
     apart = math.dist((starts[0].x, starts[0].y), (starts[1].x, starts[1].y)) > 2 * r + 0.02
@@ -161,7 +165,8 @@ def _draw(rng: np.random.Generator, g: GeneratorConfig, base: Scenario) -> Scena
     x, y = _uniform(rng, g.object_x, "object_x"), _uniform(rng, g.object_y, "object_y")
     yaw = _wrap_deg(target_yaw + _uniform(rng, g.yaw_error_deg, "yaw_error_deg"))
     s.object.initial_pose = Pose2d(x, y, yaw)
-    if s.robots == "dual_arm":  # the arms start at their home pose: no robot draws
+    kind = robot_kind(s)
+    if not kind.start_poses(s):  # e.g. arms starting at their home pose: no robot draws
         return _draw_camera(rng, g, s)
     starts = []
     for _ in range(2):
@@ -169,7 +174,7 @@ def _draw(rng: np.random.Generator, g: GeneratorConfig, base: Scenario) -> Scena
         bearing = rng.uniform(-math.pi, math.pi)
         starts.append(Pose2d(x + r * math.cos(bearing), y + r * math.sin(bearing),
                              math.degrees(rng.uniform(-math.pi, math.pi))))
-    s.pushers.left_start, s.pushers.right_start = starts
+    kind.with_start_poses(s, starts)
     return _draw_camera(rng, g, s)
 
 

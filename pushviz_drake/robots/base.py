@@ -83,6 +83,10 @@ class RobotKind(ABC):
         """The pushers' planar start poses, when the scenario gives them (else empty)."""
         return ()
 
+    def with_start_poses(self, scenario: Scenario, poses) -> None:
+        """Set the pushers' start poses in ``scenario`` (suite generators draw them)."""
+        raise ValueError(f"robots: {self.name}: the robots have no start poses to set")
+
     # -- station ----------------------------------------------------------------------------
     @abstractmethod
     def add_to_plant(self, plant, scenario: Scenario, *, friction: float) -> RobotParts:
