@@ -200,7 +200,7 @@ def validate_scenario(s: Scenario) -> None:
     Besides the per-field ranges: every number must be finite, a polygon footprint must be a
     simple convex polygon, the footprint must lie on the table top at the initial and target
     pose, and a ``target_image`` file must exist. The camera view of the start layout is checked
-    when the diagram is built (:func:`pushviz_drake.diagram.check_layout`).
+    when the diagram is built (:func:`pushviz_drake.station.check_layout`).
     """
     non_finite = _non_finite_field(s, "")
     _require(non_finite is None, str(non_finite), "must be a finite number")

@@ -253,6 +253,7 @@ def physics_timing(case: str, duration: float) -> dict:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
+    from pushviz_drake.robots import robot_kind
     from pushviz_drake.scenario import Pose2d, Scenario
     from pushviz_drake.scene.builder import add_push_scene, set_initial_state
 
@@ -266,7 +267,7 @@ def physics_timing(case: str, duration: float) -> dict:
     builder = DiagramBuilder()
     scene = add_push_scene(builder, scenario, camera=False)
     source = builder.AddSystem(ConstantVectorSource(np.full(2, wheel)))
-    for port in scene.wheel_speed_ports:
+    for port in robot_kind(scenario).add_drivers(builder, scene, scenario).inputs.values():
         builder.Connect(source.get_output_port(), port)
     simulator = Simulator(builder.Build())
     plant_context = scene.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())

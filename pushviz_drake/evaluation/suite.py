@@ -18,7 +18,7 @@ or::
 Generated scenarios are drawn in order from one ``numpy`` generator seeded with ``seed``, so the
 same suite file always gives the same scenarios. A draw whose start layout the system cannot
 run (object or robots outside the image, a robot overlapping the object, the object off the
-table: :func:`~pushviz_drake.diagram.check_layout`) is drawn again, at most
+table: :func:`~pushviz_drake.station.check_layout`) is drawn again, at most
 ``max_attempts`` times per scenario. With a ``robots: dual_arm`` base the robots are not drawn
 (the arms start at their home pose); the object and target ranges must then stay within the
 arms' reach (``examples/suites/dual_arm_random_50.yaml``).
