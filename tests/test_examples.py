@@ -110,3 +110,32 @@ def test_the_fig7_script_shows_the_chosen_direction_beating_an_arbitrary_one(
     straight = module.path_length(results[(0, 0)].poses[:, :2])
     assert module.path_length(results[(2, 0)].poses[:, :2]) > 1.1 * straight
     assert not results[(2, 1)].converged
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_the_readme_python_example_runs_the_approach(monkeypatch):
+    """The README's station + controller example, as printed: after its 10 simulated seconds
+    both robots have driven at least 10 cm closer to the box (the approach is under way). The
+    imports of its run_scenario example hold too."""
+    import re
+
+    readme = (EXAMPLES.parent / "README.md").read_text()
+    run_example, code = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    imports = "\n".join(line for line in run_example.splitlines() if line.startswith("from "))
+    exec(compile(imports, "README.md", "exec"), {})  # noqa: S102
+    monkeypatch.chdir(EXAMPLES.parent)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102
+    station, simulator = namespace["station"], namespace["simulator"]
+    assert simulator.get_context().get_time() == pytest.approx(10.0)
+    poses = station.diagram.GetOutputPort("ground_truth.planar_poses").Eval(
+        station.diagram.GetMyContextFromRoot(simulator.get_context())
+    )
+    scenario = namespace["scenario"]
+    box = np.array([scenario.object.initial_pose.x, scenario.object.initial_pose.y])
+    starts = [scenario.pushers.left_start, scenario.pushers.right_start]
+    for i, start in enumerate(starts):
+        before = np.linalg.norm(np.array([start.x, start.y]) - box)
+        after = np.linalg.norm(poses[3 + 3 * i: 5 + 3 * i] - box)
+        assert before - after > 0.10, f"robot {i}: {before:.3f} m -> {after:.3f} m from the box"
