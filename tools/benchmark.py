@@ -224,7 +224,7 @@ def render_timing(frames: int = 10) -> dict:
     before every frame (after one warm-up frame: texture upload, pipeline set-up)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from pushviz_drake.scenario import load_scenario
+    from pushviz_drake.scenario_io import load_scenario
     from pushviz_drake.scene.builder import add_push_scene, set_initial_state, set_object_pose
 
     scenario = load_scenario(SCENARIO)

@@ -3,7 +3,8 @@
 Modules:
 
 - ``builder``: ``add_push_scene`` (-> ``PushScene``; the robots' bodies from their kind in
-  ``pushviz_drake.robots``), ``set_initial_state``, ground-truth readers ``object_pose_2d`` / ``pusher_poses_2d``, ``render_image`` (the target image).
+  ``pushviz_drake.robots``), ``set_initial_state``, ground-truth readers ``object_pose_2d``
+  / ``pusher_poses_2d``, ``render_image`` (the target image).
 - ``object_model``: footprint, marker layout, prism inertia and textured mesh of the object.
 - ``pusher``: the two Khepera-like pushers on PD-servoed planar joints.
 - ``drive_servo``: ``DifferentialDriveServo``, the plant-side no-slip wheel emulation.
