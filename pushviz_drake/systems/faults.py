@@ -1,11 +1,13 @@
-"""Fault injection systems, inserted on the plant's side by ``build_diagram`` when a scenario's
-``faults`` section asks for them (the controller is not told; see ``FaultConfig``).
+"""Fault injection systems, added when a scenario's ``faults`` section asks for them (the
+controller's own systems are not told; see ``FaultConfig``).
 
-- ``ImageFaults``: RgbdSensor image -> degraded image (rendered mode).
-- ``FeatureFaults``: feature source -> features after dropped frames, latency, corner noise and
-  (projected mode) the occluder hiding markers.
-- ``WheelFaults``: one robot's wheel commands replaced by a backing-off motion for a while
-  (the robot loses contact with the object).
+- ``ImageFaults`` (station): RgbdSensor image -> degraded image (rendered mode).
+- ``FeatureFaults`` (the controller half's perception, between its feature source and the
+  systems that use the features: that is where a detector's noise and a pipeline's delay
+  arise): features after dropped frames, latency, corner noise and (projected mode) the
+  occluder hiding markers.
+- ``WheelFaults`` (station, in front of the drive servos): one robot's wheel commands
+  replaced by a backing-off motion for a while (the robot loses contact with the object).
 """
 
 from __future__ import annotations
