@@ -62,7 +62,9 @@ def run_scenario(
 ) -> RunResult:
     """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
 
-    ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
+    ``meshcat``: visualise into it, with the target ghost, the camera framing the table
+    (:func:`~pushviz_drake.viz.meshcat.frame_table`); ``record=True`` also records for a
+    replay. ``progress``:
     print a progress line on stderr. ``before_simulation``: called without arguments once the
     diagram is built (the layout and the target image have passed their checks), before the
     first step. Raises ScenarioError (layout) or TargetImageError (target image) before
@@ -86,9 +88,10 @@ def run_scenario(
     context = simulator.get_mutable_context()
     station.set_initial_state(context, scenario)
     if meshcat is not None:
-        from pushviz_drake.viz.meshcat import add_target_ghost  # noqa: PLC0415
+        from pushviz_drake.viz.meshcat import add_target_ghost, frame_table  # noqa: PLC0415
 
         add_target_ghost(meshcat, scenario, station.scene.footprint)
+        frame_table(meshcat, scenario)
         if record:
             station.visualizer.StartRecording(set_transforms_while_recording=True)
 

@@ -57,6 +57,9 @@ class RobotKind(ABC):
     name: str = ""
     #: Table top (x, y, thickness) in m.
     table_size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: Presentation only: the Meshcat table view (:func:`pushviz_drake.viz.meshcat.table_view`)
+    #: looks from the scenario camera's azimuth turned by this much (degrees).
+    view_azimuth_offset_deg: float = 0.0
     #: Adapter outputs -> station inputs, one per robot, connected by these names.
     command_ports: tuple[str, ...] = ()
     #: Station outputs -> adapter inputs (robot-internal measurements), by these names.

@@ -16,6 +16,9 @@ class DualArm(RobotKind):
 
     name = "dual_arm"
     table_size = DUAL_ARM_TABLE_SIZE
+    #: The head camera looks over the torso, between the arms: a view from there shows the
+    #: arms' upper links over the table; from the front the arms reach towards the viewer.
+    view_azimuth_offset_deg = 180.0
     command_ports = ("tip_command_0", "tip_command_1")
     feedback_ports = ("arm_status_0", "arm_status_1")
 

@@ -1,10 +1,15 @@
 """The exported Meshcat replay page renders the scene in a real (headless) browser.
 
-Runs a short scenario with recording on, adds the traces, writes the self-contained replay HTML
-and screenshots it with headless Chromium. The page embeds the scenario's bodies and traces;
-the pixels show the table (its matte colour, by chromaticity, so lighting does not matter)
-over a good part of the view, both pushers (red and blue bodies), and light (white top face)
-pixels on the table.
+Runs the Fig. 12 scene (examples/khepera_fig12.yaml, projected mode, 2 s) with recording on,
+adds the traces, writes the self-contained replay HTML and screenshots it at 1280 x 800 with
+headless Chromium. The page embeds the scenario's bodies and traces; the pixels show the table
+(its matte colour, by chromaticity, so lighting does not matter) over a large part of the view,
+both pushers (red and blue bodies), and light (white top face) pixels on the table.
+
+The page opens on the view of :func:`pushviz_drake.viz.meshcat.frame_table`, which
+``run_scenario`` sets; nothing in the test moves the camera. Measured at 1280 x 800: with
+Meshcat's default far view the table covered 2.2 % of the screenshot (a strip in the middle of
+a grey page); with the table view it covers 31.8 %.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from __future__ import annotations
 import base64
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,14 +26,13 @@ from browser import ChromiumNotFound, chromium_screenshot, find_chromium
 from pushviz_drake.scene.pusher import PUSHER_RGBA
 from pushviz_drake.scene.table import TABLE_RGBA
 
-#: Screenshot size (px) and Chromium's --timeout (ms) for the page to load and draw.
-WIDTH, HEIGHT = 1024, 768
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: Screenshot size (px: a laptop screen) and Chromium's --timeout (ms) for the page to load
+#: and draw.
+WIDTH, HEIGHT = 1280, 800
 BUDGET_MS = 5000
-#: Meshcat camera for the export: in front of the table, looking down at its centre (m).
-CAMERA_IN_WORLD = [0.0, -1.3, 1.1]
 #: Colour-direction tolerance (rad) for "this pixel has the table's colour". The table is matte
-#: and unsaturated, so its lit colour keeps its direction in RGB (measured: 23 % of the view
-#: within 0.03 rad, 24 % within 0.06 rad).
+#: and unsaturated, so its lit colour keeps its direction in RGB.
 CHROMA_TOLERANCE = 0.06
 #: A pusher pixel: its body colour's dominant channel exceeds both others by this much (0-255).
 #: (Three.js' colour management saturates the red/blue bodies, so no chromaticity match there.)
@@ -39,8 +44,9 @@ LIGHT_LEVEL = 170
 SCENE_PATHS = {f"/drake/visualizer/{name}" for name in
                ("table", "object", "pusher_left", "pusher_right")}
 TRACE_PATHS = {"/traces/object", "/traces/pusher_0", "/traces/pusher_1"}
-#: Pass thresholds, all well below what was measured (see the report in each assertion).
-MIN_TABLE_FRACTION = 0.10
+#: Pass thresholds, all below what was measured (see the report in each assertion). The table's
+#: share: 31.8 % measured with the table view, 2.2 % with Meshcat's default view.
+MIN_TABLE_FRACTION = 0.25
 MIN_PUSHER_PIXELS = 200
 MIN_LIGHT_ON_TABLE_FRACTION = 0.01
 
@@ -90,14 +96,15 @@ def test_replay_html_renders_scene_in_headless_chromium(tmp_path):
     from pydrake.geometry import Meshcat  # noqa: PLC0415
 
     from pushviz_drake.run import run_scenario  # noqa: PLC0415
-    from pushviz_drake.scenario_io import load_scenario_text  # noqa: PLC0415
+    from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
     from pushviz_drake.viz.meshcat import add_traces, write_replay_html  # noqa: PLC0415
 
     meshcat = Meshcat()
-    scenario = load_scenario_text("name: replay\nmode: projected\nduration: 2.0")
+    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+    scenario.mode = "projected"  # the same scene, no rendering: the page is the point here
+    scenario.duration = 2.0
     result = run_scenario(scenario, meshcat=meshcat, record=True)
     add_traces(meshcat, result)
-    meshcat.SetCameraPose(camera_in_world=CAMERA_IN_WORLD, target_in_world=[0.0, 0.0, 0.0])
     html_path = write_replay_html(meshcat, tmp_path / "replay.html")
 
     html = html_path.read_text(encoding="utf-8")
