@@ -10,9 +10,29 @@ import numpy as np
 
 #: Bins of the start's |yaw error| (deg) for the success table.
 YAW_BINS = (0.0, 30.0, 60.0, 90.0, 135.0, 180.0)
-#: At most this many scenarios in the grid of paths (the first ones of the suite).
+#: At most this many scenarios in the grid of paths (the first ones of the suite), in rows of
+#: at most GRID_COLUMNS (at least MIN_GRID_COLUMNS wide, so that a few runs do not make
+#: page-sized cells).
 GRID_PATHS = 40
-GRID_COLUMNS = 10
+GRID_COLUMNS = 8
+MIN_GRID_COLUMNS = 4
+#: Page layout (inches): figure width; the title band; the top row (table and histograms) with
+#: the band under it for its axis labels; side and bottom margins; each cell's title band. The
+#: grid's cells are as wide as the columns allow and as tall as the paths' window's aspect says;
+#: the figure's height follows, so the grid takes most of it when it has several rows.
+FIG_WIDTH_IN = 16.0
+TITLE_IN = 0.6
+TOP_ROW_IN = 3.4
+TOP_LABELS_IN = 0.8
+SIDE_IN = 0.6
+BOTTOM_IN = 0.2
+CELL_TITLE_IN = 0.25
+#: Gap between grid columns, as a share of a cell's width.
+CELL_WSPACE = 0.08
+#: Margin (m) around the table (or the paths) in each cell.
+WINDOW_MARGIN = 0.08
+#: Resolution of the saved PNG (dots per inch).
+SUMMARY_DPI = 90
 
 
 def success_table(records: list[dict]) -> list[tuple[str, int, float, float, float]]:
@@ -54,6 +74,29 @@ def _log_axis(ax) -> None:
     ax.xaxis.set_minor_formatter(ticker.NullFormatter())
 
 
+def _window(grid: list[dict]):
+    """``(low, high, table)``: one window (m) for every cell of the grid. When all runs name the
+    same robot kind, the window is its table top (``table``: its ``(low, high)`` corners) and
+    every target, with WINDOW_MARGIN; a path that leaves it (an object pushed off the table)
+    runs out of the cell. Otherwise (``table`` None) it holds every path and target."""
+    from pushviz_drake.robots import ROBOT_KINDS  # noqa: PLC0415
+
+    points = [np.asarray([r["target"][:2]], dtype=float) for r in grid if r.get("target")]
+    table = None
+    kinds = {r.get("robots") for r in grid}
+    if len(kinds) == 1 and (kind := ROBOT_KINDS.get(kinds.pop())) is not None:
+        half = np.array(kind.table_size[:2]) / 2
+        table = (-half, half)
+        points.append(np.vstack(table))
+    else:
+        points += [np.asarray(r["object_path"], dtype=float)
+                   for r in grid if r.get("object_path")]
+    if not points:
+        return np.array([-1.0, -0.75]), np.array([1.0, 0.75]), None
+    everything = np.vstack(points)
+    return everything.min(axis=0) - WINDOW_MARGIN, everything.max(axis=0) + WINDOW_MARGIN, table
+
+
 def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: float = 0.02,
                  yaw_tolerance_deg: float = 2.0) -> Path:
     """Write the summary figure of a batch to ``path`` (PNG)."""
@@ -61,18 +104,30 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
+    from matplotlib.patches import Rectangle  # noqa: PLC0415
 
     path = Path(path)
     grid = records[:GRID_PATHS]
-    grid_rows = max(1, math.ceil(len(grid) / GRID_COLUMNS))
-    fig = plt.figure(figsize=(16, 7 + 1.5 * grid_rows))
-    outer = fig.add_gridspec(2, 1, height_ratios=[4.5, 1.5 * grid_rows], hspace=0.25)
-    top = outer[0].subgridspec(1, 4, wspace=0.35)
+    low, high, table_top = _window(grid)
+    columns = min(GRID_COLUMNS, max(MIN_GRID_COLUMNS, len(grid)))
+    grid_rows = max(1, math.ceil(len(grid) / columns))
+    width_in = FIG_WIDTH_IN - 2 * SIDE_IN
+    cell_w = width_in / (columns + (columns - 1) * CELL_WSPACE)
+    cell_h = cell_w * float((high[1] - low[1]) / (high[0] - low[0]))
+    grid_in = grid_rows * cell_h + grid_rows * CELL_TITLE_IN
+    height_in = TITLE_IN + TOP_ROW_IN + TOP_LABELS_IN + grid_in + BOTTOM_IN
+    fig = plt.figure(figsize=(FIG_WIDTH_IN, height_in))
+    side = SIDE_IN / FIG_WIDTH_IN
+    top = fig.add_gridspec(
+        1, 4, left=side, right=1 - side, top=1 - TITLE_IN / height_in,
+        bottom=1 - (TITLE_IN + TOP_ROW_IN) / height_in, wspace=0.35,
+    )
     ran = [r for r in records if r.get("final_position_error_m") is not None]
     mode = ", ".join(sorted({r.get("mode", "?") for r in records}))
     fig.suptitle(f"{len(records)} scenarios ({mode}): "
                  f"{sum(bool(r.get('success')) for r in records)} parked within "
-                 f"{100 * position_tolerance:g} cm and {yaw_tolerance_deg:g} deg")
+                 f"{100 * position_tolerance:g} cm and {yaw_tolerance_deg:g} deg",
+                 y=1 - 0.3 * TITLE_IN / height_in, va="center")
 
     ax = fig.add_subplot(top[0])
     ax.axis("off")
@@ -125,23 +180,24 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     names = [r["name"] for r in grid]
     prefix = os.path.commonprefix(names) if len(names) > 1 else ""
     prefix = prefix[: prefix.rfind("_") + 1]
-    cells = outer[1].subgridspec(grid_rows, GRID_COLUMNS, wspace=0.05, hspace=0.3)
-    # One window for every cell: all paths and targets, with a margin (m).
-    points = [np.asarray(r["object_path"], dtype=float) for r in grid if r.get("object_path")]
-    points += [np.asarray([r["target"][:2]], dtype=float) for r in grid if r.get("target")]
-    if points:
-        everything = np.vstack(points)
-        low, high = everything.min(axis=0) - 0.1, everything.max(axis=0) + 0.1
-    else:
-        low, high = np.array([-1.0, -0.75]), np.array([1.0, 0.75])
+    # Each cell: the cell's title band above the axes (hspace is a share of a cell's height).
+    cells = fig.add_gridspec(
+        grid_rows, columns, left=side, right=1 - side,
+        top=(BOTTOM_IN + grid_in - CELL_TITLE_IN) / height_in, bottom=BOTTOM_IN / height_in,
+        wspace=CELL_WSPACE, hspace=CELL_TITLE_IN / cell_h,
+    )
     arrow = 0.12 * float(np.max(high - low))
     for i, r in enumerate(grid):
-        ax = fig.add_subplot(cells[i // GRID_COLUMNS, i % GRID_COLUMNS])
+        ax = fig.add_subplot(cells[i // columns, i % columns])
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_xlim(low[0], high[0])
         ax.set_ylim(low[1], high[1])
         ax.set_aspect("equal")
+        if table_top is not None:
+            (tx0, ty0), (tx1, ty1) = table_top
+            ax.add_patch(Rectangle((tx0, ty0), tx1 - tx0, ty1 - ty0, facecolor="0.94",
+                                   edgecolor="0.75", lw=0.8, zorder=0))
         colour = "tab:green" if r.get("success") else "tab:red"
         if r.get("object_path"):
             xy = np.asarray(r["object_path"])
@@ -153,7 +209,7 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
             ax.arrow(tx, ty, arrow * math.cos(math.radians(tyaw)),
                      arrow * math.sin(math.radians(tyaw)), width=0.05 * arrow, color="k",
                      length_includes_head=True)
-        ax.set_title(r["name"][len(prefix) :] or r["name"], fontsize=6, color=colour)
-    fig.savefig(path, dpi=90)
+        ax.set_title(r["name"][len(prefix) :] or r["name"], fontsize=8, color=colour, pad=2)
+    fig.savefig(path, dpi=SUMMARY_DPI)
     plt.close(fig)
     return path
