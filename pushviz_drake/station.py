@@ -135,22 +135,26 @@ def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
     The object (initial and target pose) must be fully in the camera's image, and the robot
     kind's start checks must pass (:meth:`~pushviz_drake.robots.base.RobotKind.check_start`).
     """
+    o = scenario.object
+    require_in_view(scenario, footprint, "object.initial_pose")
+    if not o.target_image:
+        require_in_view(scenario, footprint, "object.target_pose")
+    robot_kind(scenario).check_start(scenario, footprint, pinhole_camera(scenario))
+
+
+def require_in_view(scenario: Scenario, footprint: np.ndarray, field_name: str) -> None:
+    """Raise ScenarioError naming ``field_name`` (``object.initial_pose`` or
+    ``object.target_pose``) unless the object's top face at that pose is entirely inside the
+    camera's image."""
     from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
-    camera = pinhole_camera(scenario)
     o = scenario.object
-
-    def require_in_view(field_name, pose):
-        X = pose_matrix((pose.x, pose.y, math.radians(pose.yaw_deg)))
-        points = (X[:2, :2] @ np.asarray(footprint, dtype=float).T).T + X[:2, 2]
-        points = np.column_stack([points, np.full(len(points), o.height)])
-        if not np.all(camera.in_view(points)):
-            raise ScenarioError(f"{field_name}: not entirely inside the camera's image")
-
-    require_in_view("object.initial_pose", o.initial_pose)
-    if not o.target_image:
-        require_in_view("object.target_pose", o.target_pose)
-    robot_kind(scenario).check_start(scenario, footprint, camera)
+    pose = getattr(o, field_name.removeprefix("object."))
+    X = pose_matrix((pose.x, pose.y, math.radians(pose.yaw_deg)))
+    points = (X[:2, :2] @ np.asarray(footprint, dtype=float).T).T + X[:2, 2]
+    points = np.column_stack([points, np.full(len(points), o.height)])
+    if not np.all(pinhole_camera(scenario).in_view(points)):
+        raise ScenarioError(f"{field_name}: not entirely inside the camera's image")
 
 
 def target_observation(scenario: Scenario):
