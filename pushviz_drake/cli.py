@@ -24,8 +24,9 @@ input.
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
 ``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in
-:func:`_build_parser`. Keep heavy imports (numpy, pydrake) inside ``_cmd_<name>`` so that
-``pushviz --help`` stays fast.
+:func:`_build_parser` (or, as ``snapshot`` does, in a module of its own,
+:mod:`pushviz_drake.cli_snapshot`, using :mod:`pushviz_drake.cli_support`). Keep heavy
+imports (numpy, pydrake) inside ``_cmd_<name>`` so that ``pushviz --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -34,7 +35,10 @@ import argparse
 import math
 import sys
 
-PROG = "pushviz"
+from pushviz_drake.cli_snapshot import add_snapshot
+from pushviz_drake.cli_support import PROG
+from pushviz_drake.cli_support import DefaultsFormatter as _DefaultsFormatter
+from pushviz_drake.cli_support import error as _error
 
 # The Sec. 3.5 scenario as plain literals (no numpy import for --help); tests keep them equal
 # to the constants of pushviz_drake.core.paper_sec35.
@@ -49,26 +53,6 @@ _SEC35_YAW_RANGE = (-45.0, 90.0)  # deg
 _SEC35_START = (-0.5, 1.0, 45.0)  # m, m, deg
 _SEC35_TARGET = (0.0, 0.0, 0.0)  # m, m, deg
 _CONDITION_LABELS = ("9-11", "26", "29", "30", "45", "46")
-
-
-class _DefaultsFormatter(argparse.HelpFormatter):
-    """Appends "(default: ...)" to an option's help unless it has one or its default is None."""
-
-    def _get_help_string(self, action):
-        text = action.help or ""
-        if "(default" in text or action.default in (None, argparse.SUPPRESS) or not \
-                action.option_strings:
-            return text
-        default = action.default
-        if isinstance(default, tuple | list):
-            default = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) \
-                or "none"
-        return f"{text} (default: {default})"
-
-
-def _error(message: str) -> int:
-    print(f"{PROG}: error: {message}", file=sys.stderr)
-    return 2
 
 
 # --------------------------------------------------------------------------------------------
@@ -529,61 +513,6 @@ def _cmd_bench(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
-# snapshot
-# --------------------------------------------------------------------------------------------
-
-
-def _add_snapshot(subparsers) -> None:
-    p = subparsers.add_parser(
-        "snapshot",
-        help="write the scenario camera's rendered image (a target image) as a PNG",
-        description=(
-            "Render what SCENARIO.yaml's camera sees with the object at its target pose "
-            "(default, without the robots: the target image the run renders itself, usable "
-            "as object.target_image) or at its initial pose (with the robots at their starts "
-            "by default) and write it as a lossless PNG. No image faults are applied."
-        ),
-        formatter_class=_DefaultsFormatter,
-    )
-    p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
-    p.add_argument("--pose", choices=("target", "initial"), default="target",
-                   help="the object's pose in the image")
-    p.add_argument("--robots", action=argparse.BooleanOptionalAction, default=None,
-                   help="show the robots at their start poses (default: only with "
-                   "--pose initial)")
-    p.add_argument("-o", "--output", metavar="FILE.png", required=True, help="the PNG to write")
-    p.set_defaults(func=_cmd_snapshot)
-
-
-def _cmd_snapshot(args) -> int:
-    """``pushviz snapshot``: render, then write the PNG all or nothing; exit 0 or 2."""
-    from pushviz_drake.outputs import OutputFiles, OutputPathError  # noqa: PLC0415
-    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
-    from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
-    from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
-    from pushviz_drake.snapshot import snapshot, write_png  # noqa: PLC0415
-
-    if not args.output.lower().endswith(".png"):
-        return _error(f"--output: {args.output} must end in .png (a lossless image)")
-    try:
-        scenario = load_scenario(args.scenario)
-        outputs = OutputFiles({"--output": args.output})
-        image = snapshot(scenario, pose=args.pose, robots=args.robots)
-    except (ScenarioError, OutputPathError, TargetImageError) as e:
-        return _error(str(e))
-    try:
-        write_png(image, outputs.temp("--output"))
-        (written,) = outputs.commit()
-    except OSError as e:
-        return _error(f"--output: {' '.join(str(e).split())}")
-    finally:
-        outputs.discard()
-    print(f"wrote {written} ({image.shape[1]} x {image.shape[0]} px, object at its "
-          f"{args.pose} pose)")
-    return 0
-
-
-# --------------------------------------------------------------------------------------------
 # Entry point
 # --------------------------------------------------------------------------------------------
 
@@ -601,7 +530,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_run(subparsers)
     _add_demo(subparsers)
     _add_bench(subparsers)
-    _add_snapshot(subparsers)
+    add_snapshot(subparsers)
     return parser
 
 
