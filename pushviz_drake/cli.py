@@ -276,6 +276,13 @@ def _add_run(subparsers) -> None:
     )
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
     _add_output_options(p)
+    p.add_argument("--video", metavar="FILE.mp4",
+                   help="write the camera's frames as the controller read them (rendered mode): "
+                   ".mp4 (mp4v, lossy) or .mkv/.avi (FFV1, lossless), and their times in "
+                   "FILE.csv")
+    p.add_argument("--frames", metavar="DIR",
+                   help="write the same frames as numbered PNGs (lossless) and DIR/frames.csv "
+                   "(DIR must not exist or be empty)")
     p.add_argument("--strict-gains", action="store_true",
                    help="make gains that fail the stability conditions an error (as the "
                    "scenario's controller.strict_gains: true); default: a warning")
@@ -363,22 +370,32 @@ def _cmd_run(args) -> int:
     Exit status 0 / 1 (the run's success), 2 on bad input: one line on stderr and no output
     file (see :class:`~pushviz_drake.outputs.OutputFiles`).
     """
-    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
 
     from pushviz_drake.outputs import OutputFiles, OutputPathError  # noqa: PLC0415
     from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
     from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
+    from pushviz_drake.viz.video import VIDEO_CODECS, times_path  # noqa: PLC0415
 
+    video, frames = getattr(args, "video", None), getattr(args, "frames", None)
+    requested = {"--html": args.html, "--plot": args.plot, "--json": args.json,
+                 "--video": video, "--frames": frames}
+    if video:
+        if Path(video).suffix.lower() not in VIDEO_CODECS:
+            return _error(f"--video: {video} must end in .mp4 (mp4v, lossy) or .mkv/.avi "
+                          "(FFV1, lossless)")
+        requested["--video (frame times)"] = str(times_path(video))
     try:
         scenario = load_scenario(args.scenario)
-        outputs = OutputFiles({"--html": args.html, "--plot": args.plot, "--json": args.json})
+        outputs = OutputFiles(requested, folders=("--frames",))
     except (ScenarioError, OutputPathError) as e:
         return _error(str(e))
     if scenario.mode == "kinematic" and (args.meshcat or args.html):
         return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
+    if (video or frames) and scenario.mode != "rendered":
+        return _error(f"--video/--frames: {scenario.mode} mode renders no camera images (the "
+                      "scenario's mode must be rendered)")
     from pushviz_drake.evaluation.gain_check import check_scenario_gains  # noqa: PLC0415
-    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
-    from pushviz_drake.run import run_scenario  # noqa: PLC0415
 
     gain_check = check_scenario_gains(scenario)
     if not gain_check.ok and (getattr(args, "strict_gains", False)
@@ -400,10 +417,38 @@ def _cmd_run(args) -> int:
         if args.meshcat:
             print(f"Meshcat: {meshcat.web_url()}", flush=True)
     try:
+        return _simulate_and_write(args, scenario, outputs, meshcat, before_simulation)
+    finally:
+        outputs.discard()
+
+
+def _simulate_and_write(args, scenario, outputs, meshcat, before_simulation) -> int:
+    import json  # noqa: PLC0415
+
+    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
+    from pushviz_drake.run import run_scenario  # noqa: PLC0415
+    from pushviz_drake.viz.video import FramesWriter, VideoWriter  # noqa: PLC0415
+
+    sinks = []  # --video and --frames, streamed to their temporary paths
+    if outputs.requested("--video"):
+        sinks.append(VideoWriter(outputs.temp("--video"), fps=scenario.camera.rate_hz,
+                                 times_file=outputs.temp("--video (frame times)")))
+    if outputs.requested("--frames"):
+        sinks.append(FramesWriter(outputs.temp("--frames")))
+
+    def on_frame(t, rgb):
+        for sink in sinks:
+            sink.write(t, rgb)
+
+    try:
         result = run_scenario(scenario, meshcat=meshcat, record=bool(args.html),
-                              progress=not args.quiet, before_simulation=before_simulation)
+                              progress=not args.quiet, before_simulation=before_simulation,
+                              on_frame=on_frame if sinks else None)
     except (TargetImageError, ValueError) as e:  # ScenarioError is a ValueError
         return _error(str(e))
+    finally:
+        for sink in sinks:
+            sink.close()
     m = result.metrics
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
     print(
@@ -430,8 +475,6 @@ def _cmd_run(args) -> int:
         written = outputs.commit()
     except OSError as e:
         return _error(f"writing the outputs: {' '.join(str(e).split())}")
-    finally:
-        outputs.discard()
     for path in written:
         print(f"wrote {path}")
     if args.meshcat:

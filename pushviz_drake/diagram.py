@@ -7,7 +7,9 @@
 
 by port name (the robot kind names the command and feedback ports), and logs the
 controller's and adapter's telemetry and the ground truth once per frame, and the robot kind's
-evaluation outputs every plant step. ``pushviz_drake.run.run_scenario`` simulates it.
+evaluation outputs every plant step. With ``on_frame`` (rendered mode), a
+:class:`~pushviz_drake.systems.frame_recorder.CameraFrameRecorder` beside the controller hands
+on each camera frame the controller reads. ``pushviz_drake.run.run_scenario`` simulates it.
 """
 
 from __future__ import annotations
@@ -36,13 +38,18 @@ class BuiltDiagram:
     #: The target RGB image (None in projected mode without a target PNG).
     target_image: np.ndarray | None
     loggers: dict
+    #: The CameraFrameRecorder (None without ``on_frame``).
+    frame_recorder: object | None = None
 
 
-def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
+def build_diagram(scenario: Scenario, *, meshcat=None, on_frame=None) -> BuiltDiagram:
     """Build the station and the controller for ``scenario`` and connect them. ``meshcat``:
-    a Meshcat instance to visualise into, or None for a headless run. Raises ScenarioError
-    for a start layout that cannot run and TargetImageError for a target image without the
-    object."""
+    a Meshcat instance to visualise into, or None for a headless run. ``on_frame(t, rgb)``:
+    called with each camera frame the controller reads (rendered mode only; ValueError
+    otherwise). Raises ScenarioError for a start layout that cannot run and TargetImageError
+    for a target image without the object."""
+    if on_frame is not None and scenario.mode != "rendered":
+        raise ValueError(f"on_frame: {scenario.mode} mode renders no camera images")
     kind = robot_kind(scenario)
     builder = DiagramBuilder()
     station = MakePushStation(scenario, meshcat=meshcat)
@@ -78,6 +85,14 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
             station.diagram.GetOutputPort(f"evaluation.{name}"), builder,
             scenario.plant.time_step,
         )
+    recorder = None
+    if on_frame is not None:
+        from pushviz_drake.systems.frame_recorder import CameraFrameRecorder  # noqa: PLC0415
+
+        recorder = builder.AddSystem(CameraFrameRecorder(period=period, on_frame=on_frame))
+        recorder.set_name("frame_recorder")
+        builder.Connect(station.diagram.GetOutputPort(station.camera_port),
+                        recorder.get_input_port())
     diagram = builder.Build()
     diagram.set_name(f"pushviz_{scenario.robots}_{scenario.mode}")
     return BuiltDiagram(
@@ -87,4 +102,5 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> BuiltDiagram:
         target_features=target,
         target_image=observation if isinstance(observation, np.ndarray) else None,
         loggers=loggers,
+        frame_recorder=recorder,
     )

@@ -59,25 +59,31 @@ def run_scenario(
     record: bool = False,
     progress: bool = False,
     before_simulation=None,
+    on_frame=None,
 ) -> RunResult:
     """Simulate ``scenario`` until convergence (+ ``SETTLE_TIME``) or ``duration``.
 
     ``meshcat``: visualise into it (``record=True`` also records for a replay). ``progress``:
     print a progress line on stderr. ``before_simulation``: called without arguments once the
     diagram is built (the layout and the target image have passed their checks), before the
-    first step. Raises ScenarioError (layout) or TargetImageError (target image) before
-    simulating anything. ``mode: kinematic`` scenarios go to
-    :func:`pushviz_drake.kinematic_run.run_kinematic` (no diagram; ``meshcat`` unused).
+    first step. ``on_frame(t, rgb)``: called with each camera frame as the controller reads
+    it, (H, W, 3) uint8 at ``t = k / camera.rate_hz`` (rendered mode only; e.g. a
+    :class:`pushviz_drake.viz.video.VideoWriter`'s ``write``). Raises ScenarioError (layout)
+    or TargetImageError (target image) before simulating anything. ``mode: kinematic``
+    scenarios go to :func:`pushviz_drake.kinematic_run.run_kinematic` (no diagram; ``meshcat``
+    unused).
     """
     from pushviz_drake.evaluation.metrics import run_metrics  # noqa: PLC0415
 
     if scenario.mode == "kinematic":
         from pushviz_drake.kinematic_run import run_kinematic  # noqa: PLC0415
 
+        if on_frame is not None:
+            raise ValueError("on_frame: kinematic mode renders no camera images")
         return run_kinematic(scenario, before_simulation=before_simulation)
 
     wall_start = time.perf_counter()
-    built = build_diagram(scenario, meshcat=meshcat)
+    built = build_diagram(scenario, meshcat=meshcat, on_frame=on_frame)
     if before_simulation is not None:
         before_simulation()
     diagram = built.diagram

@@ -5,18 +5,21 @@ initial) pose, with or without the robots at their start poses, through the same
 the run (:func:`pushviz_drake.scene.builder.render_image`; no image faults). The default, the
 target pose without the robots, is exactly the target image a run renders for itself
 (:func:`pushviz_drake.station.target_observation`), so the PNG written by :func:`write_png`
-can be given as ``object.target_image`` in place of ``object.target_pose``: the task stated as
-an image, as with a real camera.
+(lossless; from :mod:`pushviz_drake.perception.images`) can be given as
+``object.target_image`` in place of ``object.target_pose``: the task stated as an image, as
+with a real camera.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 
+from pushviz_drake.perception.images import write_png
 from pushviz_drake.scenario import Scenario
+
+__all__ = ["POSES", "snapshot", "write_png"]
 
 #: The poses a snapshot can show the object at.
 POSES = ("target", "initial")
@@ -58,14 +61,3 @@ def snapshot(scenario: Scenario, *, pose: str = "target", robots: bool | None = 
         target_features(plain, image)
     return image
 
-
-def write_png(image: np.ndarray, path: str | Path) -> None:
-    """Write an RGB uint8 image as a lossless PNG (``load_rgb`` reads it back unchanged).
-    Raises OSError when the file cannot be written."""
-    import cv2  # noqa: PLC0415
-
-    ok, data = cv2.imencode(".png", cv2.cvtColor(np.asarray(image, dtype=np.uint8),
-                                                 cv2.COLOR_RGB2BGR))
-    if not ok:
-        raise OSError(f"{path}: PNG encoding failed")
-    Path(path).write_bytes(data.tobytes())

@@ -1,4 +1,4 @@
-"""Image files: reading a target image the user gives."""
+"""Image files: reading a target image the user gives, writing PNGs."""
 
 from __future__ import annotations
 
@@ -25,3 +25,15 @@ def load_rgb(path: str | Path) -> np.ndarray:
     if bgr is None:
         raise TargetImageError(f"object.target_image: {path} is not a readable image file")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def write_png(image: np.ndarray, path: str | Path) -> None:
+    """Write an RGB uint8 image as a lossless PNG (``load_rgb`` reads it back unchanged).
+    Raises OSError when the file cannot be written."""
+    import cv2  # noqa: PLC0415
+
+    ok, data = cv2.imencode(".png", cv2.cvtColor(np.asarray(image, dtype=np.uint8),
+                                                 cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise OSError(f"{path}: PNG encoding failed")
+    Path(path).write_bytes(data.tobytes())
