@@ -6,7 +6,7 @@ Formats (chosen by the path):
   (measured on the Fig. 12 camera at 1280 x 960: mean absolute difference about 1 grey level
   per channel, see ``tests/viz/test_video.py``);
 - ``FILE.mkv`` or ``FILE.avi``: FFV1, **lossless** (decoded frames equal the recorded ones
-  bit for bit), about 10 x larger;
+  bit for bit), about 5 x larger;
 - a folder: numbered PNGs ``frame_00000.png``, ... (lossless, each frame viewable alone).
 
 The frames' times go beside the pixels, never into them (drawing the time into a corner
