@@ -219,3 +219,45 @@ def test_recording_needs_rendered_mode():
     scenario = dataclasses.replace(load_scenario(FIG12), mode="projected")
     with pytest.raises(ValueError, match="on_frame: projected mode"):
         run_scenario(scenario, on_frame=lambda t, rgb: None)
+
+
+@pytest.mark.timeout(120)
+def test_recorder_reads_the_image_the_controller_read():
+    """After every simulator step, the controller's held features are exactly (bit for bit)
+    the features of the last recorded frame: the footage is what the controller saw."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
+
+    from pushviz_drake.controller import ObjectGeometry
+    from pushviz_drake.diagram import build_diagram
+    from pushviz_drake.perception.extract import MarkerDetector, extract_features
+    from pushviz_drake.scenario_io import load_scenario
+
+    scenario = dataclasses.replace(load_scenario(FIG12), duration=1.5)
+    recorded = []
+    built = build_diagram(scenario, on_frame=lambda t, rgb: recorded.append(rgb))
+    simulator = Simulator(built.diagram)
+    built.station.set_initial_state(simulator.get_mutable_context(), scenario)
+    source = built.controller.feature_source
+    geometry = ObjectGeometry.from_scenario(scenario)
+    same = []
+
+    def monitor(root_context):
+        held = source.GetOutputPort("features").Eval(source.GetMyContextFromRoot(root_context))
+        found = extract_features(recorded[-1], detector=MarkerDetector(),
+                                 object_layout=geometry.object_layout,
+                                 footprint=geometry.footprint,
+                                 pusher_layouts=geometry.pusher_layouts)
+        same.append(np.array_equal(held.object_homography, found.object_homography) and all(
+            np.array_equal(a.position, b.position) and np.array_equal(a.heading, b.heading)
+            for a, b in zip(held.pushers, found.pushers, strict=True)))
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    simulator.AdvanceTo(scenario.duration)
+    assert len(recorded) == 15
+    assert len(same) >= round(scenario.duration / scenario.plant.time_step)  # every step
+    assert all(same)
+    assert built.frame_recorder.frames_recorded(
+        built.frame_recorder.GetMyContextFromRoot(simulator.get_context())) == 15
