@@ -12,6 +12,9 @@ Subcommands:
 * ``pushviz bench SUITE.yaml``: run a suite of scenarios in parallel workers (resumable) and
   write per-scenario results, CSV/JSON tables and a summary figure.
 
+* ``pushviz snapshot SCENARIO.yaml -o FILE.png``: the scenario camera's rendered image (by
+  default the target image, usable as ``object.target_image``).
+
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
   table (see :mod:`pushviz_drake.core.stability_analysis`). Defaults: the paper's Sec. 3.5 scenario.
@@ -21,8 +24,9 @@ input.
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
 ``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in
-:func:`_build_parser`. Keep heavy imports (numpy, pydrake) inside ``_cmd_<name>`` so that
-``pushviz --help`` stays fast.
+:func:`_build_parser` (or, as ``snapshot`` does, in a module of its own,
+:mod:`pushviz_drake.cli_snapshot`, using :mod:`pushviz_drake.cli_support`). Keep heavy
+imports (numpy, pydrake) inside ``_cmd_<name>`` so that ``pushviz --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -31,7 +35,10 @@ import argparse
 import math
 import sys
 
-PROG = "pushviz"
+from pushviz_drake.cli_snapshot import add_snapshot
+from pushviz_drake.cli_support import PROG
+from pushviz_drake.cli_support import DefaultsFormatter as _DefaultsFormatter
+from pushviz_drake.cli_support import error as _error
 
 # The Sec. 3.5 scenario as plain literals (no numpy import for --help); tests keep them equal
 # to the constants of pushviz_drake.core.paper_sec35.
@@ -46,26 +53,6 @@ _SEC35_YAW_RANGE = (-45.0, 90.0)  # deg
 _SEC35_START = (-0.5, 1.0, 45.0)  # m, m, deg
 _SEC35_TARGET = (0.0, 0.0, 0.0)  # m, m, deg
 _CONDITION_LABELS = ("9-11", "26", "29", "30", "45", "46")
-
-
-class _DefaultsFormatter(argparse.HelpFormatter):
-    """Appends "(default: ...)" to an option's help unless it has one or its default is None."""
-
-    def _get_help_string(self, action):
-        text = action.help or ""
-        if "(default" in text or action.default in (None, argparse.SUPPRESS) or not \
-                action.option_strings:
-            return text
-        default = action.default
-        if isinstance(default, tuple | list):
-            default = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) \
-                or "none"
-        return f"{text} (default: {default})"
-
-
-def _error(message: str) -> int:
-    print(f"{PROG}: error: {message}", file=sys.stderr)
-    return 2
 
 
 # --------------------------------------------------------------------------------------------
@@ -289,6 +276,13 @@ def _add_run(subparsers) -> None:
     )
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="scenario file")
     _add_output_options(p)
+    p.add_argument("--video", metavar="FILE.mp4",
+                   help="write the camera's frames as the controller read them (rendered mode): "
+                   ".mp4 (mp4v, lossy) or .mkv/.avi (FFV1, lossless), and their times in "
+                   "FILE.csv")
+    p.add_argument("--frames", metavar="DIR",
+                   help="write the same frames as numbered PNGs (lossless) and DIR/frames.csv "
+                   "(DIR must not exist or be empty)")
     p.add_argument("--strict-gains", action="store_true",
                    help="make gains that fail the stability conditions an error (as the "
                    "scenario's controller.strict_gains: true); default: a warning")
@@ -376,22 +370,32 @@ def _cmd_run(args) -> int:
     Exit status 0 / 1 (the run's success), 2 on bad input: one line on stderr and no output
     file (see :class:`~pushviz_drake.outputs.OutputFiles`).
     """
-    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
 
     from pushviz_drake.outputs import OutputFiles, OutputPathError  # noqa: PLC0415
     from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
     from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
+    from pushviz_drake.viz.video import VIDEO_CODECS, times_path  # noqa: PLC0415
 
+    video, frames = getattr(args, "video", None), getattr(args, "frames", None)
+    requested = {"--html": args.html, "--plot": args.plot, "--json": args.json,
+                 "--video": video, "--frames": frames}
+    if video:
+        if Path(video).suffix.lower() not in VIDEO_CODECS:
+            return _error(f"--video: {video} must end in .mp4 (mp4v, lossy) or .mkv/.avi "
+                          "(FFV1, lossless)")
+        requested["--video (frame times)"] = str(times_path(video))
     try:
         scenario = load_scenario(args.scenario)
-        outputs = OutputFiles({"--html": args.html, "--plot": args.plot, "--json": args.json})
+        outputs = OutputFiles(requested, folders=("--frames",))
     except (ScenarioError, OutputPathError) as e:
         return _error(str(e))
     if scenario.mode == "kinematic" and (args.meshcat or args.html):
         return _error("--meshcat/--html: kinematic mode has no plant to show (use --plot)")
+    if (video or frames) and scenario.mode != "rendered":
+        return _error(f"--video/--frames: {scenario.mode} mode renders no camera images (the "
+                      "scenario's mode must be rendered)")
     from pushviz_drake.evaluation.gain_check import check_scenario_gains  # noqa: PLC0415
-    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
-    from pushviz_drake.run import run_scenario  # noqa: PLC0415
 
     gain_check = check_scenario_gains(scenario)
     if not gain_check.ok and (getattr(args, "strict_gains", False)
@@ -413,10 +417,38 @@ def _cmd_run(args) -> int:
         if args.meshcat:
             print(f"Meshcat: {meshcat.web_url()}", flush=True)
     try:
+        return _simulate_and_write(args, scenario, outputs, meshcat, before_simulation)
+    finally:
+        outputs.discard()
+
+
+def _simulate_and_write(args, scenario, outputs, meshcat, before_simulation) -> int:
+    import json  # noqa: PLC0415
+
+    from pushviz_drake.perception.images import TargetImageError  # noqa: PLC0415
+    from pushviz_drake.run import run_scenario  # noqa: PLC0415
+    from pushviz_drake.viz.video import FramesWriter, VideoWriter  # noqa: PLC0415
+
+    sinks = []  # --video and --frames, streamed to their temporary paths
+    if outputs.requested("--video"):
+        sinks.append(VideoWriter(outputs.temp("--video"), fps=scenario.camera.rate_hz,
+                                 times_file=outputs.temp("--video (frame times)")))
+    if outputs.requested("--frames"):
+        sinks.append(FramesWriter(outputs.temp("--frames")))
+
+    def on_frame(t, rgb):
+        for sink in sinks:
+            sink.write(t, rgb)
+
+    try:
         result = run_scenario(scenario, meshcat=meshcat, record=bool(args.html),
-                              progress=not args.quiet, before_simulation=before_simulation)
+                              progress=not args.quiet, before_simulation=before_simulation,
+                              on_frame=on_frame if sinks else None)
     except (TargetImageError, ValueError) as e:  # ScenarioError is a ValueError
         return _error(str(e))
+    finally:
+        for sink in sinks:
+            sink.close()
     m = result.metrics
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
     print(
@@ -443,8 +475,6 @@ def _cmd_run(args) -> int:
         written = outputs.commit()
     except OSError as e:
         return _error(f"writing the outputs: {' '.join(str(e).split())}")
-    finally:
-        outputs.discard()
     for path in written:
         print(f"wrote {path}")
     if args.meshcat:
@@ -543,6 +573,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_run(subparsers)
     _add_demo(subparsers)
     _add_bench(subparsers)
+    add_snapshot(subparsers)
     return parser
 
 
