@@ -306,6 +306,10 @@ def servo_command(scenario_path, *, video, target, out_dir, rate_hz: float | Non
     from pushviz_drake.perception.images import load_rgb  # noqa: PLC0415
     from pushviz_drake.scenario_io import load_scenario  # noqa: PLC0415
 
+    if rate_hz is not None and not rate_hz > 0:
+        raise ServoInputError(f"--rate-hz: must be positive, got {rate_hz:g}")
+    if max_frames is not None and max_frames < 1:
+        raise ServoInputError(f"--max-frames: must be at least 1, got {max_frames}")
     try:
         scenario = load_scenario(scenario_path)
         image = load_rgb(target)

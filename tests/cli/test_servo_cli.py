@@ -122,3 +122,15 @@ def test_the_target_as_footage_has_zero_image_error(setup, tmp_path, capsys):
     commands = [c for c in names if c.startswith("wheel_speeds_")]
     assert len(commands) == 4 and np.all(data[:, [names.index(c) for c in commands]] == 0.0)
     assert "3 frames at 5 Hz" in captured.out
+
+
+@pytest.mark.parametrize(("option", "value", "expected"), [
+    ("--rate-hz", "0", "--rate-hz: must be positive"),
+    ("--max-frames", "0", "--max-frames: must be at least 1"),
+])
+def test_bad_numbers(setup, tmp_path, capsys, option, value, expected):
+    folder, scenario, _, target = setup
+    out = tmp_path / "out"
+    status = cli.main(["servo", str(scenario), "--video", str(folder), "--target", str(target),
+                       "--out", str(out), option, value])
+    _assert_one_line_error(status, capsys.readouterr(), out, expected)
