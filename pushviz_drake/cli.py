@@ -15,6 +15,8 @@ Subcommands:
 * ``pushviz snapshot SCENARIO.yaml -o FILE.png``: the scenario camera's rendered image (by
   default the target image, usable as ``object.target_image``).
 
+* ``pushviz servo SCENARIO.yaml --video ... --target ... --out DIR``: the controller alone
+  on footage (:mod:`pushviz_drake.servo`).
 * ``pushviz check-gains``: bounds of the distortion factors T (Prop. 1) for a camera and a
   workspace, and the gain conditions (26), (29), (30), (45), (46) of Sec. 3.3-3.4, printed as a
   table (see :mod:`pushviz_drake.core.stability_analysis`). Defaults: the paper's Sec. 3.5 scenario.
@@ -24,9 +26,9 @@ input.
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that builds its parser and calls
 ``set_defaults(func=_cmd_<name>)``, and ``_cmd_<name>(args) -> int``; register it in
-:func:`_build_parser` (or, as ``snapshot`` does, in a module of its own,
-:mod:`pushviz_drake.cli_snapshot`, using :mod:`pushviz_drake.cli_support`). Keep heavy
-imports (numpy, pydrake) inside ``_cmd_<name>`` so that ``pushviz --help`` stays fast.
+:func:`_build_parser` (or in a module of its own, as :mod:`pushviz_drake.cli_snapshot` and
+:mod:`pushviz_drake.cli_servo` do, using :mod:`pushviz_drake.cli_support`). Keep heavy imports
+(numpy, pydrake) inside ``_cmd_<name>`` so that ``pushviz --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import argparse
 import math
 import sys
 
+from pushviz_drake.cli_servo import add_servo
 from pushviz_drake.cli_snapshot import add_snapshot
 from pushviz_drake.cli_support import PROG
 from pushviz_drake.cli_support import DefaultsFormatter as _DefaultsFormatter
@@ -574,6 +577,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_demo(subparsers)
     _add_bench(subparsers)
     add_snapshot(subparsers)
+    add_servo(subparsers)
     return parser
 
 
