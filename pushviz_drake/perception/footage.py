@@ -11,7 +11,8 @@ camera delivers.
 A folder's frames are its ``*.png`` files ordered by the last number in their names
 (``frame_2.png`` before ``frame_10.png``); files without a number are an error. PNGs are
 lossless, so a folder of a simulated run's frames gives the controller the very images it
-saw; ``.mp4`` (mp4v) is lossy, a lossless video needs e.g. FFV1 in ``.mkv``.
+saw; ``.mp4`` (mp4v) is lossy, a lossless video needs e.g. FFV1 in ``.mkv``. Writing footage
+(``pushviz run --video/--frames``) is :mod:`pushviz_drake.viz.video`.
 """
 
 from __future__ import annotations
@@ -155,19 +156,3 @@ def _read_png(path: Path) -> np.ndarray:
     if bgr is None:
         raise FootageError(f"{path}: not a readable PNG image")
     return _rgb(bgr)
-
-
-def write_numbered_pngs(folder, images, *, prefix: str = "frame_") -> list[Path]:
-    """Write RGB(A) ``images`` as ``folder/frame_00000.png`` ... (lossless; alpha dropped)."""
-    import cv2  # noqa: PLC0415
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for k, image in enumerate(images):
-        path = folder / f"{prefix}{k:05d}.png"
-        if not cv2.imwrite(str(path), cv2.cvtColor(np.asarray(image)[..., :3],
-                                                   cv2.COLOR_RGB2BGR)):
-            raise OSError(f"cannot write {path}")
-        paths.append(path)
-    return paths

@@ -16,8 +16,9 @@ sidecar ``FILE.csv`` (:func:`times_path`), a folder its ``frames.csv``, both wit
 back are the recorded ones exactly). Frames are RGB uint8 arrays (H, W, 3) throughout.
 
 Writing streams (:class:`VideoWriter`, :class:`FramesWriter`: one frame at a time, for
-long runs) or in one call (:func:`write_video`, :func:`write_frames`); :func:`read_video` and
-:func:`read_frames` return ``(frames, times)``.
+long runs) or in one call (:func:`write_video`, :func:`write_frames`). Reading the frames back
+is :func:`pushviz_drake.perception.footage.open_footage` (a video or a frames folder, lazily);
+:func:`read_times` reads the recorded times from the sidecar CSV or ``frames.csv``.
 """
 
 from __future__ import annotations
@@ -66,7 +67,10 @@ class _TimesCsv:
         self._file.close()
 
 
-def _read_times(path: Path) -> np.ndarray:
+def read_times(path: str | Path) -> np.ndarray:
+    """The frame times (s) in a ``frame,time_s`` file: a video's :func:`times_path` or a
+    frames folder's ``frames.csv`` (``folder / FRAMES_CSV``), exactly as recorded."""
+    path = Path(path)
     try:
         with open(path, newline="", encoding="utf-8") as f:
             rows = list(csv.reader(f))
@@ -178,36 +182,6 @@ def write_video(frames: Sequence[np.ndarray], times: Sequence[float], path: str 
             writer.write(t, frame)
 
 
-def read_video(path: str | Path) -> tuple[list[np.ndarray], np.ndarray]:
-    """The RGB frames of a video and their times: from the sidecar CSV when there is one
-    (which must list as many frames as the video has), else ``index / fps``."""
-    import cv2  # noqa: PLC0415
-
-    path = Path(path)
-    capture = cv2.VideoCapture(str(path)) if path.is_file() else None
-    if capture is None or not capture.isOpened():
-        raise VideoError(f"{path}: not a readable video file")
-    fps = capture.get(cv2.CAP_PROP_FPS) or 1.0
-    frames = []
-    while True:
-        ok, bgr = capture.read()
-        if not ok:
-            break
-        frames.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
-    capture.release()
-    if not frames:
-        raise VideoError(f"{path}: no frame could be decoded")
-    sidecar = times_path(path)
-    if sidecar.is_file():
-        times = _read_times(sidecar)
-        if len(times) != len(frames):
-            raise VideoError(f"{sidecar}: {len(times)} frame times for the video's "
-                             f"{len(frames)} frames")
-    else:
-        times = np.arange(len(frames)) / fps
-    return frames, times
-
-
 def write_frames(frames: Sequence[np.ndarray], times: Sequence[float],
                  folder: str | Path) -> None:
     """Write ``frames`` (RGB uint8) taken at ``times`` (s) as numbered PNGs and frames.csv."""
@@ -216,18 +190,3 @@ def write_frames(frames: Sequence[np.ndarray], times: Sequence[float],
     with FramesWriter(folder) as writer:
         for t, frame in zip(times, frames, strict=True):
             writer.write(t, frame)
-
-
-def read_frames(folder: str | Path) -> tuple[list[np.ndarray], np.ndarray]:
-    """The RGB frames of a frames folder (in frame order) and their times."""
-    from pushviz_drake.perception.images import TargetImageError, load_rgb  # noqa: PLC0415
-
-    folder = Path(folder)
-    times = _read_times(folder / FRAMES_CSV)
-    frames = []
-    for index in range(len(times)):
-        try:
-            frames.append(load_rgb(folder / frame_name(index)))
-        except TargetImageError:
-            raise VideoError(f"{folder / frame_name(index)}: missing or unreadable") from None
-    return frames, times

@@ -11,10 +11,11 @@ import pytest
 
 from pushviz_drake import cli
 from pushviz_drake.controller import target_features
-from pushviz_drake.perception.footage import write_numbered_pngs
+from pushviz_drake.perception.images import write_png
 from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.servo import read_servo_csv
 from pushviz_drake.station import target_observation
+from pushviz_drake.viz.video import write_frames
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SIZE = (640, 480)
@@ -31,7 +32,8 @@ def setup(tmp_path_factory):
     scenario_path.write_text(text, encoding="utf-8")
     target = target_observation(load_scenario(scenario_path))
     assert target.shape == (SIZE[1], SIZE[0], 3)
-    target_path = write_numbered_pngs(folder, [target], prefix="target_")[0]
+    target_path = folder / "target_00000.png"
+    write_png(target, target_path)
     return folder, scenario_path, target, target_path
 
 
@@ -72,7 +74,7 @@ def test_a_video_whose_frames_differ_in_size_from_the_target(setup, tmp_path, ca
                            f"--video: {video}: frames are 320 x 240 px, {target} 640 x 480 px")
     # A later frame of another size: nothing written either.
     frames = tmp_path / "frames"
-    write_numbered_pngs(frames, [target_image, small])
+    write_frames([target_image, small], [0.0, 0.1], frames)
     _assert_one_line_error(*_servo(capsys, scenario, frames, target, out), out,
                            "frame 1 is 320 x 240 px, the first frame 640 x 480 px")
 
@@ -80,9 +82,10 @@ def test_a_video_whose_frames_differ_in_size_from_the_target(setup, tmp_path, ca
 def test_a_target_image_with_no_object(setup, tmp_path, capsys):
     folder, scenario, target_image, _ = setup
     blank = np.full_like(target_image, 90)
-    target = write_numbered_pngs(tmp_path, [blank], prefix="blank_")[0]
+    target = tmp_path / "blank.png"
+    write_png(blank, target)
     frames = tmp_path / "frames"
-    write_numbered_pngs(frames, [target_image])
+    write_frames([target_image], [0.0], frames)
     out = tmp_path / "out"
     _assert_one_line_error(*_servo(capsys, scenario, frames, target, out), out,
                            f"--target: {target}: no object detected")

@@ -6,12 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from pushviz_drake.perception.footage import (
-    FootageError,
-    numbered_pngs,
-    open_footage,
-    write_numbered_pngs,
-)
+from pushviz_drake.perception.footage import FootageError, numbered_pngs, open_footage
+from pushviz_drake.viz.video import write_frames
 
 
 def _frames(n, size=(48, 32)):
@@ -71,7 +67,7 @@ def test_unreadable_and_missing_sources(tmp_path):
 
 
 def test_a_frame_of_another_size_stops_the_footage(tmp_path):
-    write_numbered_pngs(tmp_path, [*_frames(2), *_frames(1, size=(20, 10))])
+    write_frames([*_frames(2), *_frames(1, size=(20, 10))], [0.0, 0.1, 0.2], tmp_path)
     frames = open_footage(tmp_path).frames()
     assert [k for k, _, _ in (next(frames), next(frames))] == [0, 1]
     with pytest.raises(FootageError, match="frame 2 is 20 x 10 px, the first frame 48 x 32"):

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from pushviz_drake.cli import main
+from pushviz_drake.perception.footage import FootageError, open_footage
 from pushviz_drake.viz.video import (
+    FRAMES_CSV,
     VideoError,
     VideoWriter,
-    read_frames,
-    read_video,
+    read_times,
+    times_path,
     write_frames,
     write_video,
 )
@@ -30,6 +32,11 @@ FRAMES = int(DURATION * RATE_HZ)
 #: Image distance (px) between a robot's marker centre found in a frame and its ground-truth
 #: position projected through the camera at that frame's time (measured: 0.3 px).
 SAME_TIME_PX = 1.0
+
+
+def _decode(path) -> list[np.ndarray]:
+    """Every frame of a video or frames folder, as the controller on footage reads them."""
+    return [rgb for _, _, rgb in open_footage(path).frames()]
 
 
 def _scenes(n: int = 6, size=(96, 128)) -> tuple[list[np.ndarray], np.ndarray]:
@@ -49,10 +56,10 @@ def test_lossless_formats_give_back_every_pixel_and_time(tmp_path, name):
     path = tmp_path / name
     if name == "frames":
         write_frames(frames, times, path)
-        back, back_times = read_frames(path)
+        back, back_times = _decode(path), read_times(path / FRAMES_CSV)
     else:
         write_video(frames, times, path)
-        back, back_times = read_video(path)
+        back, back_times = _decode(path), read_times(times_path(path))
     assert len(back) == len(frames)
     for a, b in zip(frames, back, strict=True):
         np.testing.assert_array_equal(a, b)
@@ -62,26 +69,31 @@ def test_lossless_formats_give_back_every_pixel_and_time(tmp_path, name):
 def test_mp4_is_close_and_keeps_times(tmp_path):
     frames, times = _scenes()
     write_video(frames, times, tmp_path / "v.mp4")
-    back, back_times = read_video(tmp_path / "v.mp4")
+    back, back_times = _decode(tmp_path / "v.mp4"), read_times(tmp_path / "v.csv")
     assert len(back) == len(frames)
     diffs = [np.abs(a.astype(float) - b).mean() for a, b in zip(frames, back, strict=True)]
     assert max(diffs) < MP4V_MEAN_ABS_DIFF
     np.testing.assert_array_equal(back_times, times)
-    (tmp_path / "v.csv").unlink()  # without the sidecar: index / fps
-    np.testing.assert_allclose(read_video(tmp_path / "v.mp4")[1], times, atol=1e-9)
+    # The video's own rate gives the same times: index / fps.
+    footage_times = [t for _, t, _ in open_footage(tmp_path / "v.mp4").frames()]
+    np.testing.assert_allclose(footage_times, times, atol=1e-9)
 
 
 def test_unreadable_and_inconsistent_footage_are_errors(tmp_path):
     (tmp_path / "junk.mp4").write_text("not a video")
-    with pytest.raises(VideoError, match="not a readable video"):
-        read_video(tmp_path / "junk.mp4")
+    with pytest.raises(FootageError, match="cannot read a frame"):
+        open_footage(tmp_path / "junk.mp4")
     with pytest.raises(VideoError, match="must end in"):
         VideoWriter(tmp_path / "v.mov", fps=10)
     frames, times = _scenes(3)
-    write_video(frames, times, tmp_path / "v.mkv")
-    (tmp_path / "v.csv").write_text("frame,time_s\n0,0.0\n")
-    with pytest.raises(VideoError, match="1 frame times for the video's 3 frames"):
-        read_video(tmp_path / "v.mkv")
+    (tmp_path / "v.csv").write_text("time,frame\n0.0,0\n")
+    with pytest.raises(VideoError, match="not a frame-times file"):
+        read_times(tmp_path / "v.csv")
+    (tmp_path / "v.csv").write_text("frame,time_s\n0,zero\n")
+    with pytest.raises(VideoError, match="malformed frame-times row"):
+        read_times(tmp_path / "v.csv")
+    with pytest.raises(VideoError, match="cannot read the frame times"):
+        read_times(tmp_path / "missing.csv")
     with VideoWriter(tmp_path / "w.mkv", fps=10) as writer:
         writer.write(0.0, frames[0])
         with pytest.raises(VideoError, match="frame 1 is 64 x 48 px"):
@@ -119,7 +131,7 @@ def test_recorded_frames_are_the_cameras_at_their_times(tmp_path):
     assert len(seen) == FRAMES  # none at the end time: the controller reads no frame there
     np.testing.assert_allclose(times, np.arange(FRAMES) / RATE_HZ, atol=1e-12)
     np.testing.assert_allclose(result.times[:FRAMES], times, atol=1e-12)
-    back, back_times = read_video(tmp_path / "run.mkv")
+    back, back_times = _decode(tmp_path / "run.mkv"), read_times(tmp_path / "run.csv")
     assert len(back) == FRAMES
     for a, b in zip(seen, back, strict=True):
         np.testing.assert_array_equal(a, b)
@@ -155,8 +167,8 @@ def test_run_writes_video_frames_and_times(tmp_path):
     code = main(["run", str(scenario), "--video", str(video), "--frames", str(folder),
                  "--quiet"])
     assert code == 1  # 2 s does not park the box
-    frames, times = read_frames(folder)
-    decoded, video_times = read_video(video)
+    frames, times = _decode(folder), read_times(folder / FRAMES_CSV)
+    decoded, video_times = _decode(video), read_times(times_path(video))
     assert len(frames) == len(decoded) == FRAMES
     np.testing.assert_allclose(times, np.arange(FRAMES) / RATE_HZ, atol=1e-12)
     np.testing.assert_array_equal(video_times, times)
