@@ -5,9 +5,9 @@ simulated rendered closed-loop run.
                                      [--out docs/servo_fig12.mp4] [--width 640] [--speed 2]
 
 1. Simulates the scenario (rendered mode) frame by frame, keeping each camera image the
-   controller's feature extractor read (frame k at t_k = k / rate_hz), until the pushers are
-   done (plus a second) or the scenario's duration; also keeps the closed loop's adapter
-   telemetry.
+   controller's feature extractor read (``build_diagram(on_frame=...)``; frame k at
+   t_k = k / rate_hz), until the pushers are done (plus a second) or the scenario's
+   duration; also keeps the closed loop's adapter telemetry after each frame's update.
 2. Runs the controller alone on those frames (:func:`pushviz_drake.servo.servo_footage`),
    annotates each (:func:`pushviz_drake.viz.annotate.annotate_frame`), downscales it to
    ``--width`` px and writes an MP4 (mp4v) played ``--speed`` times faster than real time.
@@ -22,82 +22,48 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.sensors import ImageRgba8U
 
-from pushviz_drake.controller import MakePushController, target_features
 from pushviz_drake.core.approach import Phase
+from pushviz_drake.diagram import build_diagram
 from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario_io import load_scenario
 from pushviz_drake.servo import FootageServo
-from pushviz_drake.station import MakePushStation, target_observation
 from pushviz_drake.viz.annotate import annotate_frame
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-class ImageTap(LeafSystem):
-    """Keeps the last camera image read at the feature extractor's own events (the same
-    initialization and periodic unrestricted updates, period and offset one period, so the
-    same event times and the same simultaneous batch): exactly the image it read. Sampling
-    the camera at ``k / rate_hz`` instead differs in about one frame in five, where the
-    rounding of the event times puts a plant step between the two."""
-
-    def __init__(self, *, period: float):
-        super().__init__()
-        self._image = self.DeclareAbstractInputPort(
-            name="color_image", model_value=AbstractValue.Make(ImageRgba8U()))
-        self._state = self.DeclareAbstractState(AbstractValue.Make(ImageRgba8U()))
-        self.DeclareInitializationUnrestrictedUpdateEvent(update=self._update)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=period, offset_sec=period,
-                                                    update=self._update)
-
-    def _update(self, context, state):
-        state.get_mutable_abstract_state(int(self._state)).set_value(self._image.Eval(context))
-
-    def image(self, context) -> np.ndarray:
-        return np.array(context.get_abstract_state(int(self._state)).get_value().data[:, :, :3])
-
-
 def closed_loop_frames(scenario, *, settle: float = 1.0):
-    """(target image, frames, adapter telemetry per frame) of a rendered closed-loop run:
-    the station and the controller wired as ``build_diagram`` does, plus an ImageTap."""
-    kind = robot_kind(scenario)
-    station = MakePushStation(scenario)
-    target_image = target_observation(scenario)
-    controller = MakePushController(scenario, target=target_features(scenario, target_image))
-    period = 1.0 / scenario.camera.rate_hz
-    builder = DiagramBuilder()
-    builder.AddSystem(station.diagram)
-    builder.AddSystem(controller.diagram)
-    tap = builder.AddSystem(ImageTap(period=period))
-    camera = station.diagram.GetOutputPort(station.camera_port)
-    builder.Connect(camera, controller.diagram.GetInputPort(station.camera_port))
-    builder.Connect(camera, tap.get_input_port())
-    for name in kind.command_ports:
-        builder.Connect(controller.diagram.GetOutputPort(name),
-                        station.diagram.GetInputPort(name))
-    simulator = Simulator(builder.Build())
+    """(target image, frames, adapter telemetry per frame) of a rendered closed-loop run.
+
+    The frames are the images the controller's feature extractor read, handed on by
+    ``build_diagram(on_frame=...)``'s CameraFrameRecorder (which has the extractor's events).
+    The telemetry row of frame k is read at (k + 1/2) * period, after every event of t_k, as
+    ``pushviz servo`` reads it (the run's adapter log, sampled at t_k itself, sees the
+    adapter before its update there)."""
+    read = []
+    built = build_diagram(scenario, on_frame=lambda t, rgb: read.append(rgb))
+    simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
-    station.set_initial_state(context, scenario)
-    tap_context = tap.GetMyContextFromRoot(context)
-    controller_context = controller.diagram.GetMyContextFromRoot(context)
-    telemetry = controller.diagram.GetOutputPort("adapter_telemetry")
+    built.station.set_initial_state(context, scenario)
+    controller = built.controller.diagram
+    controller_context = controller.GetMyContextFromRoot(context)
+    telemetry = controller.GetOutputPort("adapter_telemetry")
+    period = 1.0 / scenario.camera.rate_hz
     simulator.Initialize()
-    frames, rows, done_at = [], [], None
+    rows, done_at = [], None
     k = 0
     while k * period <= scenario.duration:
         simulator.AdvanceTo((k + 0.5) * period)  # after the events of t_k
-        frames.append(tap.image(tap_context))
         rows.append(np.array(telemetry.Eval(controller_context)))
         if rows[-1][0] == Phase.DONE and done_at is None:
             done_at = k * period
         if done_at is not None and k * period - done_at >= settle:
             break
         k += 1
-    return target_image, frames, np.array(rows)
+    assert len(read) == len(rows), (len(read), len(rows))
+    return built.target_image, read, np.array(rows)
 
 
 def main() -> None:
