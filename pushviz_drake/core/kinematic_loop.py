@@ -27,11 +27,11 @@ from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.control_law import Gains, servo_command
 from pushviz_drake.core.direction import DirectionChoice, select_motion_direction
 from pushviz_drake.core.homography import apply_homography, invert_homography, map_direction
-from pushviz_drake.core.image_state import ImageState, image_state
+from pushviz_drake.core.image_state import RHO_EPS, ImageState, image_state
 from pushviz_drake.core.push_points import PushPoints, pushing_points
-from pushviz_drake.core.unicycle import pose_matrix, simulate_unicycle
+from pushviz_drake.core.unicycle import pose_matrix, unicycle_arc
 
-_ORIGIN = np.zeros(2)
+_TWO_PI = 2.0 * math.pi
 _STALL_STEP = 1e-9  # m and rad per step below which the object is considered stopped
 
 
@@ -69,6 +69,52 @@ def _features(H: np.ndarray, pose, y_O: np.ndarray) -> tuple[np.ndarray, np.ndar
     H_O = H @ pose_matrix(pose)
     origin = np.zeros(2)
     return apply_homography(H_O, origin), map_direction(H_O, origin, y_O)
+
+
+def measure_image_state(
+    H: np.ndarray, x: float, y: float, yaw: float, y_O: np.ndarray, G_star, y_star
+) -> tuple[ImageState, np.ndarray, tuple[float, float], tuple[float, float]]:
+    """The step's measurement: (x̄, H_O, G, y) for the object at pose (x, y, yaw).
+
+    Bit for bit ``image_state(G, G_star, y, y_star)`` with G, y of :func:`_features`
+    (``H_O = H @ pose_matrix(pose)``), on plain floats: at the body origin the homography's
+    point and Jacobian reduce to its last column exactly (the zero coordinates contribute
+    exact zeros in any summation order), so only the matrix products that round (H_O, the
+    Jacobian times y_O, the squared norm) and the transcendental functions stay NumPy calls,
+    the same calls as the general path.
+    """
+    c, s = math.cos(yaw), math.sin(yaw)
+    H_O = H @ np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = H_O.tolist()
+    G = (a02 / a22, a12 / a22)  # apply_homography(H_O, 0)
+    den2 = a22**2  # homography_jacobian(H_O, 0): num = (a02, a12), den = a22
+    J = np.array(
+        [
+            [(a00 * a22 - a02 * a20) / den2, (a01 * a22 - a02 * a21) / den2],
+            [(a10 * a22 - a12 * a20) / den2, (a11 * a22 - a12 * a21) / den2],
+        ]
+    )
+    d = J @ y_O  # map_direction: d / |d|, |d| = sqrt(d . d) as np.linalg.norm
+    norm = math.sqrt(d.dot(d))
+    d0, d1 = d.tolist()
+    yx, yy = d0 / norm, d1 / norm
+    # image_state (6) with signed_angle's arithmetic
+    ux, uy = G_star[0] - G[0], G_star[1] - G[1]
+    rho = float(np.hypot(ux, uy))
+    if not math.isfinite(rho):
+        raise ValueError("image points must be finite")
+    if rho >= RHO_EPS:
+        alpha = float(np.arctan2(ux * yy - uy * yx, ux * yx + uy * yy))
+        if alpha <= -math.pi:
+            alpha += _TWO_PI
+    else:
+        alpha = 0.0
+    sx, sy = y_star
+    phi = float(np.arctan2(sx * yy - sy * yx, sx * yx + sy * yy))
+    if phi <= -math.pi:
+        phi += _TWO_PI
+    state = ImageState(rho_bar=rho, alpha_bar=alpha, phi_bar=phi, psi_bar=wrap_angle(phi - alpha))
+    return state, H_O, G, (yx, yy)
 
 
 def simulate_kinematic(
@@ -154,16 +200,15 @@ def simulate_kinematic(
     poses, states, vs, omegas, scales = [], [], [], [], []
     termination = "timeout"
     limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
-
-    def command(k: int, pose: np.ndarray):
-        nonlocal termination, limits
-        H_O = H @ pose_matrix(pose)
-        G = apply_homography(H_O, _ORIGIN)
-        y = map_direction(H_O, _ORIGIN, y_O)
-        state: ImageState = image_state(G, G_star, y, y_star)
+    G_star, y_star = tuple(G_star.tolist()), tuple(y_star.tolist())
+    x, y, yaw = (float(q) for q in start)
+    # The loop of simulate_unicycle (exact arcs), on floats: a command at k = 0 .. n_steps,
+    # the last one not applied.
+    for k in range(n_steps + 1):
+        state, H_O, G, y_img = measure_image_state(H, x, y, yaw, y_O, G_star, y_star)
         if points_O is not None:
-            r_img = apply_homography(H_O, points_O) - G
-            x_axis = np.array([y[1], -y[0]])
+            r_img = apply_homography(H_O, points_O) - np.array(G)
+            x_axis = np.array([y_img[1], -y_img[0]])
             limits = dict(
                 r_left=float(np.hypot(*r_img[0])),
                 r_right=float(np.hypot(*r_img[1])),
@@ -173,21 +218,21 @@ def simulate_kinematic(
         cmd = servo_command(
             state, gains, max_speed=max_speed, terminal_radius=terminal_radius, **limits
         )
-        poses.append(pose.copy())
+        poses.append((x, y, yaw))
         states.append((state.rho_bar, state.alpha_bar, state.phi_bar, state.psi_bar))
         vs.append(cmd.v)
         omegas.append(cmd.omega)
         scales.append(cmd.scale)
         if state.rho_bar < rho_tol_px and abs(state.phi_bar) < phi_tol:
             termination = "converged"
-            return None
+            break
         V = cmd.v * speed_scale
         if V * dt < _STALL_STEP and abs(cmd.omega * dt) < _STALL_STEP:
             termination = "stalled"
-            return None
-        return V, cmd.omega
-
-    simulate_unicycle(start, command, dt=dt, steps=n_steps + 1, heading=theta_O)
+            break
+        if k == n_steps:
+            break
+        x, y, yaw = unicycle_arc(x, y, yaw, V, cmd.omega, dt=dt, heading=theta_O)
 
     poses_arr = np.array(poses)
     final = poses_arr[-1]

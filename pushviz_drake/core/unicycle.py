@@ -55,18 +55,31 @@ def simulate_unicycle(
         if out is None or k == steps - 1:
             break
         V, omega = out
-        theta = pose[2] + heading
         if integration == "euler":
+            theta = pose[2] + heading
             pose[0] += V * math.cos(theta) * dt
             pose[1] += V * math.sin(theta) * dt
             pose[2] += omega * dt
             continue
-        d_theta = omega * dt
-        if abs(d_theta) > _STRAIGHT:
-            pose[0] += V / omega * (math.sin(theta + d_theta) - math.sin(theta))
-            pose[1] -= V / omega * (math.cos(theta + d_theta) - math.cos(theta))
-        else:
-            pose[0] += V * dt * math.cos(theta + 0.5 * d_theta)
-            pose[1] += V * dt * math.sin(theta + 0.5 * d_theta)
-        pose[2] = wrap_angle(pose[2] + d_theta)
+        pose[:] = unicycle_arc(pose[0], pose[1], pose[2], V, omega, dt=dt, heading=heading)
     return pose
+
+
+def unicycle_arc(
+    x: float, y: float, yaw: float, V: float, omega: float, *, dt: float, heading: float = 0.0
+) -> tuple[float, float, float]:
+    """One exact step of (7): the pose after ``dt`` at constant (V, omega) from (x, y, yaw).
+
+    The arc of constant (V, omega), or the straight segment along the mean heading when
+    |omega dt| <= 1e-9; yaw wrapped to (-pi, pi]. Floats in, floats out (the step of
+    :func:`simulate_unicycle`'s ``"exact"`` integration, for loops that keep their own pose).
+    """
+    theta = yaw + heading
+    d_theta = omega * dt
+    if abs(d_theta) > _STRAIGHT:
+        x += V / omega * (math.sin(theta + d_theta) - math.sin(theta))
+        y -= V / omega * (math.cos(theta + d_theta) - math.cos(theta))
+    else:
+        x += V * dt * math.cos(theta + 0.5 * d_theta)
+        y += V * dt * math.sin(theta + 0.5 * d_theta)
+    return x, y, wrap_angle(yaw + d_theta)

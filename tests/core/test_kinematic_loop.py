@@ -8,8 +8,13 @@ import pytest
 from pushviz_drake.core.angles import signed_angle, wrap_angle
 from pushviz_drake.core.control_law import Gains
 from pushviz_drake.core.direction import select_motion_direction
-from pushviz_drake.core.homography import apply_homography
-from pushviz_drake.core.kinematic_loop import KinematicResult, simulate_kinematic
+from pushviz_drake.core.homography import apply_homography, map_direction
+from pushviz_drake.core.image_state import image_state
+from pushviz_drake.core.kinematic_loop import (
+    KinematicResult,
+    measure_image_state,
+    simulate_kinematic,
+)
 from pushviz_drake.core.unicycle import pose_matrix
 
 KHEPERA = Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4)
@@ -249,3 +254,33 @@ def test_sweep_without_the_angular_limit_always_succeeds():
     no_limit = dict(r_left=0.0, r_right=0.0, r_left_x=0.0, r_right_x=0.0)
     ok = [_success(_run(tuple(s), margin=math.radians(5.0), **no_limit)) for s in starts]
     assert all(ok)
+
+
+def test_step_measurement_is_the_general_path_bit_for_bit():
+    """measure_image_state, the loop's float version, equals apply_homography, map_direction
+    and image_state on H @ pose_matrix(pose) exactly, for both cameras and random poses
+    (near the goal too, where alpha_bar is 0)."""
+    rng = np.random.default_rng(18)
+    origin = np.zeros(2)
+    for H in (H_PERSPECTIVE, H_AFFINE):
+        target = np.array([0.1, -0.05, 0.7])
+        y_O = np.array([0.3, 1.0]) / np.linalg.norm([0.3, 1.0])
+        H_T = H @ pose_matrix(target)
+        G_star = apply_homography(H_T, origin)
+        y_star = map_direction(H_T, origin, y_O)
+        poses = np.column_stack(
+            [rng.uniform(-0.6, 0.6, 300), rng.uniform(-0.4, 0.4, 300),
+             rng.uniform(-np.pi, np.pi, 300)]
+        )
+        for pose in [*poses, target]:
+            H_O = H @ pose_matrix(pose)
+            G = apply_homography(H_O, origin)
+            y = map_direction(H_O, origin, y_O)
+            expected = image_state(G, G_star, y, y_star)
+            state, H_fast, G_fast, y_fast = measure_image_state(
+                H, *pose.tolist(), y_O, tuple(G_star.tolist()), tuple(y_star.tolist())
+            )
+            assert state == expected
+            assert np.array_equal(H_fast, H_O)
+            assert G_fast == tuple(G.tolist())
+            assert y_fast == tuple(y.tolist())

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pushviz_drake.core.unicycle import simulate_unicycle
+from pushviz_drake.core.unicycle import simulate_unicycle, unicycle_arc
 
 V, OMEGA = 0.1, 0.5  # m/s, rad/s
 HEADING = 0.3  # rad: body angle of the motion direction
@@ -64,3 +64,13 @@ def test_exact_integration_wraps_yaw_and_euler_does_not():
     euler = simulate_unicycle((0.0, 0.0, 3.0), turn, dt=0.5, steps=3, integration="euler")
     assert euler[2] == pytest.approx(4.0)
     assert exact[2] == pytest.approx(4.0 - 2 * math.pi)
+
+
+def test_arc_step_is_the_simulators_exact_step():
+    """unicycle_arc, for loops that keep their own pose, is simulate_unicycle's exact step:
+    one command from the same pose lands on the same floats (turning and straight)."""
+    for V, omega in ((0.08, 0.3), (0.05, 0.0), (0.1, -2.0)):
+        pose = simulate_unicycle(
+            (0.2, -0.1, 3.1), lambda k, p, c=(V, omega): c, dt=0.1, steps=2, heading=0.4
+        )
+        assert unicycle_arc(0.2, -0.1, 3.1, V, omega, dt=0.1, heading=0.4) == tuple(pose)
