@@ -20,7 +20,7 @@ import numpy as np
 
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import plane_to_image_homography
-from pushviz_drake.core.image_state import ImageState, lyapunov_value
+from pushviz_drake.core.image_state import lyapunov_values
 from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.selection import select_task
 from pushviz_drake.core.unicycle import pose_matrix
@@ -32,6 +32,24 @@ _KINEMATIC_TERMINATION = {"converged": "converged", "stalled": "stopped", "timeo
 def _compose(pose, point) -> np.ndarray:
     """World position of body ``point`` for a body at planar ``pose``."""
     return (pose_matrix(pose) @ np.array([point[0], point[1], 1.0]))[:2]
+
+
+def _pose_matrices(poses: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) stack of :func:`pose_matrix` of the (N, 3) poses (the same floats)."""
+    yaw = poses[:, 2].tolist()
+    c = np.array([math.cos(a) for a in yaw])
+    s = np.array([math.sin(a) for a in yaw])
+    X = np.zeros((len(poses), 3, 3))
+    X[:, 0, 0], X[:, 0, 1], X[:, 0, 2] = c, -s, poses[:, 0]
+    X[:, 1, 0], X[:, 1, 1], X[:, 1, 2] = s, c, poses[:, 1]
+    X[:, 2, 2] = 1.0
+    return X
+
+
+def _compose_all(X: np.ndarray, point) -> np.ndarray:
+    """:func:`_compose` for every matrix of ``X`` (N, 3, 3): (N, 2), bit for bit (NumPy's
+    stacked matmul makes the same matrix-vector product per matrix)."""
+    return (X @ np.array([point[0], point[1], 1.0]))[:, :2]
 
 
 def run_kinematic(scenario: Scenario, *, before_simulation=None):
@@ -101,12 +119,14 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     )
 
     n = len(run.times)
-    object_poses = np.array([[*_compose(pose, -ref), pose[2]] for pose in run.poses])
+    X = _pose_matrices(run.poses)
+    object_poses = np.column_stack([_compose_all(X, -ref), run.poses[:, 2]])
     heading = math.atan2(selection.y_O[1], selection.y_O[0])
     centres = [selection.push.P_L - p.radius * selection.y_O,
                selection.push.P_R - p.radius * selection.y_O]
-    pusher_poses = np.array(
-        [[[*_compose(pose, c - ref), pose[2] + heading] for c in centres] for pose in run.poses]
+    pusher_poses = np.stack(
+        [np.column_stack([_compose_all(X, c - ref), run.poses[:, 2] + heading]) for c in centres],
+        axis=1,
     )
     converged = run.termination == "converged"
     controller = np.full((n, len(CONTROLLER_TELEMETRY)), np.nan)
@@ -119,9 +139,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         controller[:, columns[name]] = run.image_states[:, j]
     controller[:, columns["v"]] = run.v
     controller[:, columns["omega"]] = run.omega
-    controller[:, columns["lyapunov"]] = [
-        lyapunov_value(ImageState(*row), **gains.as_kwargs()) for row in run.image_states
-    ]
+    controller[:, columns["lyapunov"]] = lyapunov_values(run.image_states, **gains.as_kwargs())
     adapter = np.zeros((n, len(KHEPERA_TELEMETRY)))
     a_columns = {name: i for i, name in enumerate(KHEPERA_TELEMETRY)}
     adapter[:, a_columns["phase"]] = Phase.PUSH

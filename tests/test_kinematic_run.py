@@ -46,3 +46,15 @@ def test_kinematic_runs_repeat_bit_for_bit():
     for m in (first, second):
         m.pop("wall_time_s")
     assert json.dumps(first, sort_keys=True) == json.dumps(second, sort_keys=True)
+
+
+def test_stacked_pose_compositions_equal_the_per_pose_ones_bit_for_bit():
+    from pushviz_drake.kinematic_run import _compose, _compose_all, _pose_matrices
+
+    rng = np.random.default_rng(3)
+    poses = np.column_stack(
+        [rng.uniform(-1.0, 1.0, (400, 2)), rng.uniform(-np.pi, np.pi, 400)]
+    )
+    point = np.array([0.137, -0.291])
+    expected = np.array([_compose(pose, point) for pose in poses])
+    assert np.array_equal(_compose_all(_pose_matrices(poses), point), expected)

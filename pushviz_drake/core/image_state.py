@@ -60,3 +60,12 @@ def lyapunov_value(state: ImageState, *, k_rho: float, k_alpha: float, k_phi: fl
     P = lyapunov_matrix(k_rho=k_rho, k_alpha=k_alpha, k_phi=k_phi)
     x = state.as_array()
     return float(x @ P @ x)
+
+
+def lyapunov_values(states, *, k_rho: float, k_alpha: float, k_phi: float) -> np.ndarray:
+    """:func:`lyapunov_value` of every row of ``states`` ((N, >= 3), columns rho_bar,
+    alpha_bar, phi_bar, ...): (N,), bit for bit (NumPy's stacked matmul makes the same
+    vector-matrix and dot products per row as ``x @ P @ x``)."""
+    P = lyapunov_matrix(k_rho=k_rho, k_alpha=k_alpha, k_phi=k_phi)
+    x = np.array(np.asarray(states, dtype=float)[:, :3])[:, None, :]  # (N, 1, 3), contiguous
+    return (x @ P @ x.transpose(0, 2, 1))[:, 0, 0]

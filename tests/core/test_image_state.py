@@ -8,7 +8,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from pushviz_drake.core.angles import rotate, wrap_angle
-from pushviz_drake.core.image_state import RHO_EPS, ImageState, image_state, lyapunov_value
+from pushviz_drake.core.image_state import (
+    RHO_EPS,
+    ImageState,
+    image_state,
+    lyapunov_value,
+    lyapunov_values,
+)
 from pushviz_drake.core.lyapunov import lyapunov_matrix
 
 ANGLE_TOL = 1e-12
@@ -115,3 +121,13 @@ def test_lyapunov_value_zero_only_at_goal():
 def test_lyapunov_value_rejects_gains_violating_29():
     with pytest.raises(ValueError):
         lyapunov_value(ImageState(1.0, 0.0, 0.0, 0.0), k_rho=0.5, k_alpha=0.6, k_phi=0.4)
+
+
+def test_lyapunov_values_of_a_run_equal_the_per_row_value_bit_for_bit():
+    rng = np.random.default_rng(7)
+    states = np.column_stack(
+        [rng.uniform(0.0, 400.0, 500), rng.uniform(-np.pi, np.pi, (500, 3))]
+    )
+    gains = dict(k_rho=0.2, k_alpha=1.0, k_phi=0.4)
+    expected = [lyapunov_value(ImageState(*row), **gains) for row in states.tolist()]
+    assert np.array_equal(lyapunov_values(states, **gains), expected)
