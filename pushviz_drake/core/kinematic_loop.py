@@ -71,8 +71,24 @@ def _features(H: np.ndarray, pose, y_O: np.ndarray) -> tuple[np.ndarray, np.ndar
     return apply_homography(H_O, origin), map_direction(H_O, origin, y_O)
 
 
+class StepBuffers:
+    """Scratch arrays :func:`measure_image_state` fills instead of allocating, one set per loop:
+    the pose matrix (its last row fixed), the Jacobian and the two atan2 argument pairs."""
+
+    def __init__(self) -> None:
+        self.X = np.zeros((3, 3))
+        self.X[2, 2] = 1.0
+        self.X_flat = self.X.reshape(-1)
+        self.J = np.zeros((2, 2))
+        self.J_flat = self.J.reshape(-1)
+        self.cross = np.zeros(2)
+        self.dot = np.zeros(2)
+        self.angles = np.zeros(2)
+
+
 def measure_image_state(
-    H: np.ndarray, x: float, y: float, yaw: float, y_O: np.ndarray, G_star, y_star
+    H: np.ndarray, x: float, y: float, yaw: float, y_O: np.ndarray, G_star, y_star,
+    buffers: StepBuffers | None = None,
 ) -> tuple[ImageState, np.ndarray, tuple[float, float], tuple[float, float]]:
     """The step's measurement: (x̄, H_O, G, y) for the object at pose (x, y, yaw).
 
@@ -81,20 +97,23 @@ def measure_image_state(
     point and Jacobian reduce to its last column exactly (the zero coordinates contribute
     exact zeros in any summation order), so only the matrix products that round (H_O, the
     Jacobian times y_O, the squared norm) and the transcendental functions stay NumPy calls,
-    the same calls as the general path.
+    the same calls as the general path (one arctan2 call for both angles: elementwise).
+    ``buffers``: scratch arrays to reuse across steps (a fresh set when None).
     """
+    b = StepBuffers() if buffers is None else buffers
     c, s = math.cos(yaw), math.sin(yaw)
-    H_O = H @ np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+    b.X_flat[:6] = (c, -s, x, s, c, y)
+    H_O = H @ b.X
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = H_O.tolist()
     G = (a02 / a22, a12 / a22)  # apply_homography(H_O, 0)
     den2 = a22**2  # homography_jacobian(H_O, 0): num = (a02, a12), den = a22
-    J = np.array(
-        [
-            [(a00 * a22 - a02 * a20) / den2, (a01 * a22 - a02 * a21) / den2],
-            [(a10 * a22 - a12 * a20) / den2, (a11 * a22 - a12 * a21) / den2],
-        ]
+    b.J_flat[:] = (
+        (a00 * a22 - a02 * a20) / den2,
+        (a01 * a22 - a02 * a21) / den2,
+        (a10 * a22 - a12 * a20) / den2,
+        (a11 * a22 - a12 * a21) / den2,
     )
-    d = J @ y_O  # map_direction: d / |d|, |d| = sqrt(d . d) as np.linalg.norm
+    d = b.J @ y_O  # map_direction: d / |d|, |d| = sqrt(d . d) as np.linalg.norm
     norm = math.sqrt(d.dot(d))
     d0, d1 = d.tolist()
     yx, yy = d0 / norm, d1 / norm
@@ -103,16 +122,16 @@ def measure_image_state(
     rho = float(np.hypot(ux, uy))
     if not math.isfinite(rho):
         raise ValueError("image points must be finite")
-    if rho >= RHO_EPS:
-        alpha = float(np.arctan2(ux * yy - uy * yx, ux * yx + uy * yy))
-        if alpha <= -math.pi:
-            alpha += _TWO_PI
-    else:
-        alpha = 0.0
     sx, sy = y_star
-    phi = float(np.arctan2(sx * yy - sy * yx, sx * yx + sy * yy))
+    b.cross[:] = (ux * yy - uy * yx, sx * yy - sy * yx)
+    b.dot[:] = (ux * yx + uy * yy, sx * yx + sy * yy)
+    alpha, phi = np.arctan2(b.cross, b.dot, out=b.angles).tolist()
+    if alpha <= -math.pi:
+        alpha += _TWO_PI
     if phi <= -math.pi:
         phi += _TWO_PI
+    if not rho >= RHO_EPS:
+        alpha = 0.0
     state = ImageState(rho_bar=rho, alpha_bar=alpha, phi_bar=phi, psi_bar=wrap_angle(phi - alpha))
     return state, H_O, G, (yx, yy)
 
@@ -202,10 +221,13 @@ def simulate_kinematic(
     limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
     G_star, y_star = tuple(G_star.tolist()), tuple(y_star.tolist())
     x, y, yaw = (float(q) for q in start)
+    buffers = StepBuffers()
     # The loop of simulate_unicycle (exact arcs), on floats: a command at k = 0 .. n_steps,
     # the last one not applied.
     for k in range(n_steps + 1):
-        state, H_O, G, y_img = measure_image_state(H, x, y, yaw, y_O, G_star, y_star)
+        state, H_O, G, y_img = measure_image_state(
+            H, x, y, yaw, y_O, G_star, y_star, buffers
+        )
         if points_O is not None:
             r_img = apply_homography(H_O, points_O) - np.array(G)
             x_axis = np.array([y_img[1], -y_img[0]])
