@@ -72,8 +72,8 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     wall_start = time.perf_counter()
     o, k, p = scenario.object, scenario.controller, scenario.pushers
     footprint = footprint_vertices(o)
-    check_layout(scenario, footprint)
     camera = pinhole_camera(scenario)
+    check_layout(scenario, footprint, camera)
     start = np.array([o.initial_pose.x, o.initial_pose.y, math.radians(o.initial_pose.yaw_deg)])
     target = np.array([o.target_pose.x, o.target_pose.y, math.radians(o.target_pose.yaw_deg)])
     layout = object_layout(o)

@@ -129,23 +129,27 @@ def MakePushStation(scenario: Scenario, *, meshcat=None) -> PushStation:  # noqa
                        visualizer=visualizer)
 
 
-def check_layout(scenario: Scenario, footprint: np.ndarray) -> None:
+def check_layout(scenario: Scenario, footprint: np.ndarray, camera=None) -> None:
     """Reject start layouts the system cannot run: raises ScenarioError naming the field.
 
     The object (initial and target pose) must be fully in the camera's image, and the robot
     kind's start checks must pass (:meth:`~pushviz_drake.robots.base.RobotKind.check_start`).
+    ``camera``: the scenario's :func:`pinhole_camera`, when the caller has it already.
     """
     o = scenario.object
-    require_in_view(scenario, footprint, "object.initial_pose")
+    camera = pinhole_camera(scenario) if camera is None else camera
+    require_in_view(scenario, footprint, "object.initial_pose", camera)
     if not o.target_image:
-        require_in_view(scenario, footprint, "object.target_pose")
-    robot_kind(scenario).check_start(scenario, footprint, pinhole_camera(scenario))
+        require_in_view(scenario, footprint, "object.target_pose", camera)
+    robot_kind(scenario).check_start(scenario, footprint, camera)
 
 
-def require_in_view(scenario: Scenario, footprint: np.ndarray, field_name: str) -> None:
+def require_in_view(
+    scenario: Scenario, footprint: np.ndarray, field_name: str, camera=None
+) -> None:
     """Raise ScenarioError naming ``field_name`` (``object.initial_pose`` or
     ``object.target_pose``) unless the object's top face at that pose is entirely inside the
-    camera's image."""
+    camera's image (``camera``: the scenario's :func:`pinhole_camera`, built when None)."""
     from pushviz_drake.core.unicycle import pose_matrix  # noqa: PLC0415
 
     o = scenario.object
@@ -153,7 +157,8 @@ def require_in_view(scenario: Scenario, footprint: np.ndarray, field_name: str) 
     X = pose_matrix((pose.x, pose.y, math.radians(pose.yaw_deg)))
     points = (X[:2, :2] @ np.asarray(footprint, dtype=float).T).T + X[:2, 2]
     points = np.column_stack([points, np.full(len(points), o.height)])
-    if not np.all(pinhole_camera(scenario).in_view(points)):
+    camera = pinhole_camera(scenario) if camera is None else camera
+    if not np.all(camera.in_view(points)):
         raise ScenarioError(f"{field_name}: not entirely inside the camera's image")
 
 
