@@ -16,6 +16,9 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
 - the scene alone: render time of a 1280 x 960 frame (the object moved every frame), and the
   physics' speed (simulated / wall and / CPU seconds) of a straight two-robot push and of bodies
   at rest, without camera or controller;
+- the machine gauge of ``tools/gauge.py`` (a bare box-on-table plant and a fixed NumPy
+  workload), and every full run's real-time factor over each gauge factor, so that runs on
+  two machines compare;
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
   mode with 2 workers (10-15 minutes; ``--keep DIR`` keeps its results and summary figure).
 
@@ -36,6 +39,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from gauge import gauge, gauge_lines  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "examples" / "khepera_fig12.yaml"
@@ -294,6 +300,50 @@ def _machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, drake {version}"
 
 
+#: Parts ``--only`` can measure: the full runs by mode, and the gauge.
+PARTS = ("rendered", "projected", "kinematic", "gauge")
+
+
+def run_lines(runs: list[dict], machine: dict | None) -> list[str]:
+    """The full runs' table; with a gauge, each real-time factor over each gauge factor."""
+    header = ("| mode | runs | simulated (s) | wall (s) | real-time factor | peak memory (MB) "
+              "| parked |")
+    rule = "|---|---|---|---|---|---|---|"
+    if machine is not None:
+        header += " factor / plant gauge | factor / NumPy gauge (per k steps/s) |"
+        rule += "---|---|"
+    lines = [header, rule]
+    for r in runs:
+        first = f" ({r['sim'] / r['first']:.0f} first)" if r["runs"] > 1 else ""
+        wall = f"{r['wall']:.3f}" if r["wall"] < 1 else f"{r['wall']:.1f}"
+        row = (f"| {r['mode']} | {r['runs']} | {r['sim']:.1f} | {wall} | {r['rtf']:.2f}{first} "
+               f"| {r['peak_mb']:.0f} | {'yes' if r['success'] else 'no'} |")
+        if machine is not None:
+            row += (f" {r['rtf'] / machine['plant']['per_wall']:.3g} "
+                    f"| {r['rtf'] / machine['numpy']['per_wall']:.3g} |")
+        lines.append(row)
+    return lines
+
+
+def partial_report(parts: set[str]) -> list[str]:
+    """``--only``: the gauge and the full runs of the modes named in ``parts``."""
+    runs = []
+    for mode in ("rendered", "projected", "kinematic"):
+        if mode in parts:
+            print(f"running the Fig. 12 scenario in {mode} mode ...", file=sys.stderr)
+            runs.append(run_timing(mode))
+    machine = None
+    lines = [f"Measured by `python tools/benchmark.py --only {','.join(sorted(parts))}` on "
+             f"{time.strftime('%Y-%m-%d')}: {_machine()}.", ""]
+    if "gauge" in parts:
+        print("the machine gauge ...", file=sys.stderr)
+        machine = gauge()
+        lines += gauge_lines(machine) + [""]
+    if runs:
+        lines += run_lines(runs, machine) + [""]
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=40, help="rendered frames per resolution")
@@ -303,7 +353,21 @@ def main(argv=None) -> int:
     parser.add_argument("--keep", type=Path, default=None, metavar="DIR",
                         help="with --suite200: write that batch's results to DIR (emptied "
                         "first) instead of a temporary folder")
+    parser.add_argument("--only", default=None, metavar="PARTS",
+                        help="comma-separated subset to measure and print, not written unless "
+                        f"--out is given: {','.join(PARTS)}")
     args = parser.parse_args(argv)
+    if args.only is not None:
+        parts = set(args.only.split(","))
+        if not parts <= set(PARTS):
+            parser.error(f"--only: unknown parts {sorted(parts - set(PARTS))}")
+        out = args.out if "--out" in (argv if argv is not None else sys.argv) else None
+        lines = partial_report(parts)
+        text = "\n".join(lines)
+        print(text)
+        if out is not None:
+            out.write_text(text)
+        return 0
 
     # The full runs first: a child's peak-memory figure starts from this process's size at
     # the fork (Linux keeps the high-water mark across exec), and it is small before the
@@ -329,6 +393,8 @@ def main(argv=None) -> int:
     print("timing the scene alone: rendering and physics ...", file=sys.stderr)
     render = render_timing()
     physics = [physics_timing("push", 3.0), physics_timing("rest", 2.0)]
+    print("the machine gauge ...", file=sys.stderr)
+    machine = gauge()
 
     lines = [
         "# Benchmarks",
@@ -370,22 +436,20 @@ def main(argv=None) -> int:
                      f"| {p['per_cpu']:.2f} |")
     lines += [
         "",
+        "## Machine gauge (`tools/gauge.py`)",
+        "",
+        "Fixed workloads independent of the project; a factor over a gauge factor compares "
+        "between machines.",
+        "",
+        *gauge_lines(machine),
+        "",
         "## Full runs (examples/khepera_fig12.yaml, each mode in a fresh process)",
         "",
         "Wall time from the scenario to the result (diagram build and metrics included); with "
         "several runs in one process, their median (the first run in brackets).",
         "",
-        "| mode | runs | simulated (s) | wall (s) | real-time factor | peak memory (MB) "
-        "| parked |",
-        "|---|---|---|---|---|---|---|",
     ]
-    for r in runs:
-        first = f" ({r['sim'] / r['first']:.0f} first)" if r["runs"] > 1 else ""
-        wall = f"{r['wall']:.3f}" if r["wall"] < 1 else f"{r['wall']:.1f}"
-        lines.append(
-            f"| {r['mode']} | {r['runs']} | {r['sim']:.1f} | {wall} | {r['rtf']:.2f}{first} "
-            f"| {r['peak_mb']:.0f} | {'yes' if r['success'] else 'no'} |"
-        )
+    lines += run_lines(runs, machine)
     lines += [
         "",
         "Targets: rendered runs faster than real time (factor > 1); projected >= 10x; "
