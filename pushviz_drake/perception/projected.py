@@ -16,6 +16,7 @@ camera or outside the image rectangle is dropped, as the detector would miss it.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -46,18 +47,29 @@ def body_pose_matrix(pose) -> np.ndarray:
     raise ValueError(f"a pose is a 4 x 4 transform or (x, y, yaw), got shape {array.shape}")
 
 
+@lru_cache(maxsize=64)
+def _layout_points(layout: MarkerLayout, height: float) -> tuple[tuple[int, ...], np.ndarray]:
+    """The layout's marker ids and all their corners stacked, homogeneous in B: (4 m, 4)
+    rows (x, y, height, 1), four per marker in the ids' order (read-only, cached)."""
+    by_id = layout.corners_by_id()
+    corners_B = np.vstack(list(by_id.values()))
+    p_B = np.column_stack([corners_B, np.full(len(corners_B), height), np.ones(len(corners_B))])
+    p_B.setflags(write=False)
+    return tuple(by_id), p_B
+
+
 def _project_layout(
     camera: PinholeCamera, X_WB: np.ndarray, height: float, layout: MarkerLayout
 ) -> dict[int, np.ndarray]:
-    """Visible markers of one body: id -> (4, 2) pixel corners."""
-    found = {}
-    for marker_id, corners_B in layout.corners_by_id().items():
-        p_B = np.column_stack([corners_B, np.full(4, float(height)), np.ones(4)])
-        p_W = (p_B @ X_WB.T)[:, :3]
-        uv = camera.project(p_W)
-        if np.all(camera.pixels_in_view(uv)):
-            found[marker_id] = uv
-    return found
+    """Visible markers of one body: id -> (4, 2) pixel corners.
+
+    All the body's corners go through one transform and one projection: each row of a
+    matrix product is computed on its own, so the pixels equal marker-by-marker projection.
+    """
+    ids, p_B = _layout_points(layout, float(height))
+    uv = camera.project((p_B @ X_WB.T)[:, :3])
+    visible = camera.pixels_in_view(uv).reshape(-1, 4).all(axis=1)
+    return {i: uv[4 * k : 4 * k + 4].copy() for k, i in enumerate(ids) if visible[k]}
 
 
 def project_corners(

@@ -254,3 +254,29 @@ def test_exact_centre_property(x, y, yaw, cam_x, cam_y, cam_z, fx, aspect, cx, c
     centre = pixel_to_image(camera.project([x, y, OBJECT_HEIGHT]))
     assert np.linalg.norm(features.centre - centre) < EXACT_TOLERANCE_PX
     assert signed_area(features.contour) > 0
+
+
+def _corners_marker_by_marker(camera, X_WB, height, layout):
+    """The projection one marker at a time (the reference the batched one must equal)."""
+    found = {}
+    for marker_id, corners_B in layout.corners_by_id().items():
+        p_B = np.column_stack([corners_B, np.full(4, float(height)), np.ones(4)])
+        uv = camera.project((p_B @ X_WB.T)[:, :3])
+        if np.all(camera.pixels_in_view(uv)):
+            found[marker_id] = uv
+    return found
+
+
+@pytest.mark.parametrize("camera_name", sorted(CAMERAS))
+@pytest.mark.parametrize("pose", [*POSES, (0.9, 0.0, 0.3), (0.0, -0.8, -1.0)])
+def test_batched_projection_equals_marker_by_marker_bit_for_bit(camera_name, pose):
+    camera = CAMERAS[camera_name]
+    layout = object_marker_layout(BOX)
+    X_WB = body_pose_matrix(pose)
+    expected = _corners_marker_by_marker(camera, X_WB, OBJECT_HEIGHT, layout)
+    got = project_corners(
+        camera, object_pose_W=pose, object_height=OBJECT_HEIGHT, object_layout=layout
+    )
+    assert got.keys() == expected.keys()
+    for marker_id, uv in expected.items():
+        assert np.array_equal(got[marker_id], uv)
