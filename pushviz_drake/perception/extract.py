@@ -32,6 +32,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -404,9 +405,23 @@ def _keeps_orientation(H: np.ndarray, points: np.ndarray) -> bool:
     return bool(np.all(np.linalg.det(H) / w**3 > 0))
 
 
-def _rms(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> float:
-    """RMS distance (px) between ``H(body)`` and ``image``."""
-    return float(np.sqrt(np.mean(np.sum((apply_homography(H, body) - image) ** 2, axis=1))))
+def _squared_distances(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> np.ndarray:
+    """Squared distance (px^2) between ``H(body)`` and ``image``, point by point."""
+    return np.sum((apply_homography(H, body) - image) ** 2, axis=1)
+
+
+def _rms(squared: np.ndarray) -> float:
+    """RMS of distances from their squares (:func:`_squared_distances`)."""
+    return float(np.sqrt(np.mean(squared)))
+
+
+@lru_cache(maxsize=64)
+def _layout_corners(layout: MarkerLayout) -> dict[int, np.ndarray]:
+    """``layout.corners_by_id()``, computed once per layout (the arrays are read-only)."""
+    corners = layout.corners_by_id()
+    for quad in corners.values():
+        quad.setflags(write=False)
+    return corners
 
 
 def _pusher_features(
@@ -415,7 +430,7 @@ def _pusher_features(
     """Features of one pusher from its marker's image-frame corners (or invalid)."""
     if corners_img is None:
         return PusherFeatures()
-    body = layout.markers[0].corners()
+    body = _layout_corners(layout)[layout.markers[0].marker_id]
     if _marker_area(corners_img) < config.min_marker_area_px2:  # also rejects mirrored quads
         return PusherFeatures()
     H = _fit_homography(body, corners_img)
@@ -471,7 +486,7 @@ def features_from_corners(
         or ImageFeatures().pushers
     )
 
-    body_by_id = object_layout.corners_by_id()
+    body_by_id = _layout_corners(object_layout)
     used = [
         i
         for i in body_by_id
@@ -485,8 +500,10 @@ def features_from_corners(
         H = _fit_homography(body, image)
         if H is None:
             break
-        error = _rms(H, body, image)
-        per_marker = [_rms(H, body_by_id[i], corners_img[i]) for i in used]
+        squared = _squared_distances(H, body, image)
+        error = _rms(squared)
+        # Per marker: its four rows (each row of the mapping is computed on its own).
+        per_marker = [_rms(squared[4 * k : 4 * k + 4]) for k in range(len(used))]
         worst = int(np.argmax(per_marker))
         if len(used) > config.min_object_markers and (
             per_marker[worst] > config.marker_outlier_px or error > config.max_reprojection_error_px
