@@ -108,7 +108,7 @@ def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
 def signed_area(polygon: np.ndarray) -> float:
     """Shoelace area of an (N, 2) polygon, positive for CCW vertices in a y-up frame."""
     x, y = polygon[:, 0], polygon[:, 1]
-    following = np.roll(np.arange(len(polygon)), -1)
+    following = (np.arange(len(polygon)) + 1) % len(polygon)  # np.roll(arange, -1)
     return 0.5 * float(np.dot(x, y[following]) - np.dot(x[following], y))
 
 

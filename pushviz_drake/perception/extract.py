@@ -305,8 +305,10 @@ def detect_markers(
 
 def _normalising_transform(points: np.ndarray) -> np.ndarray:
     """Hartley's similarity: centroid to the origin, RMS distance from it sqrt(2)."""
-    mean = points.mean(axis=0)
-    scale = np.sqrt(np.mean(np.sum((points - mean) ** 2, axis=1)))
+    # np.add.reduce(x) / n is what np.mean computes, without its per-call overhead.
+    n = len(points)
+    mean = np.add.reduce(points, axis=0) / n
+    scale = np.sqrt(np.add.reduce(np.add.reduce((points - mean) ** 2, axis=1)) / n)
     k = np.sqrt(2.0) / scale if scale > 0 else 1.0
     return np.array([[k, 0.0, -k * mean[0]], [0.0, k, -k * mean[1]], [0.0, 0.0, 1.0]])
 
@@ -326,14 +328,15 @@ def _fit_homography(
     b = apply_homography(T_b, body)
     q = apply_homography(T_i, image)
     n = len(b)
-    ones, zeros = np.ones(n), np.zeros(n)
     A = np.zeros((2 * n, 9))
-    A[0::2] = np.column_stack(
-        [b[:, 0], b[:, 1], ones, zeros, zeros, zeros, *(-q[:, :1] * b).T, -q[:, 0]]
-    )
-    A[1::2] = np.column_stack(
-        [zeros, zeros, zeros, b[:, 0], b[:, 1], ones, *(-q[:, 1:] * b).T, -q[:, 1]]
-    )
+    A[0::2, 0:2] = b
+    A[0::2, 2] = 1.0
+    A[0::2, 6:8] = -q[:, :1] * b
+    A[0::2, 8] = -q[:, 0]
+    A[1::2, 3:5] = b
+    A[1::2, 5] = 1.0
+    A[1::2, 6:8] = -q[:, 1:] * b
+    A[1::2, 8] = -q[:, 1]
     try:
         _, singular, vt = np.linalg.svd(A)
     except np.linalg.LinAlgError:
@@ -407,12 +410,12 @@ def _keeps_orientation(H: np.ndarray, points: np.ndarray) -> bool:
 
 def _squared_distances(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> np.ndarray:
     """Squared distance (px^2) between ``H(body)`` and ``image``, point by point."""
-    return np.sum((apply_homography(H, body) - image) ** 2, axis=1)
+    return np.add.reduce((apply_homography(H, body) - image) ** 2, axis=1)
 
 
 def _rms(squared: np.ndarray) -> float:
     """RMS of distances from their squares (:func:`_squared_distances`)."""
-    return float(np.sqrt(np.mean(squared)))
+    return float(np.sqrt(np.add.reduce(squared) / len(squared)))  # np.mean's arithmetic
 
 
 @lru_cache(maxsize=64)
