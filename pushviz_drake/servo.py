@@ -350,3 +350,43 @@ def read_servo_csv(path) -> tuple[list[str], np.ndarray]:
         keep = [i for i, c in enumerate(header) if c != "phase_name"]
         data = [[float(row[i]) for i in keep] for row in reader]
     return [header[i] for i in keep], np.array(data, dtype=float).reshape(-1, len(keep))
+
+
+def closed_loop_footage(scenario: Scenario, *, settle: float | None = None):
+    """A simulated rendered closed-loop run as footage for :class:`FootageServo`: the target
+    image, the frames the controller's feature extractor read (``build_diagram(on_frame=)``'s
+    CameraFrameRecorder, on the extractor's own events), their times, and the adapter
+    telemetry the closed loop held after each frame, one row per frame.
+
+    Frames k = 0, 1, ... below ``scenario.duration * rate_hz`` or, with ``settle`` (s), until
+    that long after the pushers are DONE. Timing: the extractor (and the recorder) read the
+    camera at initialization (frame 0) and at t_k = k * period (offset one period); the
+    selector, the servo and the adapter update at t_k (offset 0) and the commands hold until
+    t_{k+1}, so each row is read at (k + 1/2) * period, after every event of t_k, as the
+    servo on footage reads it. (The run's adapter log, sampled at t_k itself, sees the
+    adapter before its update there.)"""
+    from pushviz_drake.diagram import build_diagram  # noqa: PLC0415
+
+    read = []
+    built = build_diagram(scenario, on_frame=lambda t, rgb: read.append((t, rgb)))
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.station.set_initial_state(context, scenario)
+    controller = built.controller.diagram
+    controller_context = controller.GetMyContextFromRoot(context)
+    telemetry = controller.GetOutputPort("adapter_telemetry")
+    period = 1.0 / scenario.camera.rate_hz
+    simulator.Initialize()
+    rows, done_at = [], None
+    for k in range(int(round(scenario.duration * scenario.camera.rate_hz))):
+        simulator.AdvanceTo((k + 0.5) * period)  # after the events of t_k
+        rows.append(np.array(telemetry.Eval(controller_context)))
+        if settle is not None:
+            if done_at is None and rows[-1][0] == Phase.DONE:
+                done_at = k * period
+            if done_at is not None and k * period - done_at >= settle:
+                break
+    if len(read) != len(rows):
+        raise RuntimeError(f"{len(read)} frames recorded for {len(rows)} frames simulated")
+    times = np.array([t for t, _ in read])
+    return built.target_image, [image for _, image in read], times, np.array(rows)

@@ -11,16 +11,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
 
 from pushviz_drake import cli
 from pushviz_drake.core.approach import Phase
-from pushviz_drake.diagram import build_diagram
 from pushviz_drake.perception.footage import open_footage
 from pushviz_drake.perception.images import load_rgb, write_png
 from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario_io import load_scenario
-from pushviz_drake.servo import read_servo_csv, servo_footage
+from pushviz_drake.servo import closed_loop_footage, read_servo_csv, servo_footage
 from pushviz_drake.viz.video import write_frames
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -31,46 +29,14 @@ COMMAND_ATOL = 1e-9
 COMMANDS = ("phase", "v_0", "omega_0", "v_1", "omega_1")
 
 
-def closed_loop_frames(scenario):
-    """Run the rendered closed loop frame by frame; return the images its feature extractor
-    read (one per frame, from ``build_diagram(on_frame=...)``'s CameraFrameRecorder) and the
-    adapter telemetry it then held, one row per frame.
-
-    Timing. The extractor (and the recorder, on the same events) reads the camera at its
-    initialization event (frame 0) and at its periodic events t_k = k * period (offset one
-    period, k >= 1); the selector, the servo and the adapter update at t_k (offset 0) and
-    the commands then hold until t_{k+1}. So the telemetry is read at (k + 1/2) * period,
-    after every event of t_k: the same instants at which the servo on footage reads it.
-    (The run's adapter log, sampled at t_k itself, is not this: it sees the adapter before
-    its update at t_k, and the features before or after the extractor's, as the rounding of
-    the two event times falls.)
-    """
-    read = []
-    built = build_diagram(scenario, on_frame=lambda t, rgb: read.append((t, rgb)))
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
-    built.station.set_initial_state(context, scenario)
-    controller = built.controller.diagram
-    controller_context = controller.GetMyContextFromRoot(context)
-    telemetry = controller.GetOutputPort("adapter_telemetry")
-    period = 1.0 / scenario.camera.rate_hz
-    frames = int(round(scenario.duration * scenario.camera.rate_hz))
-    simulator.Initialize()
-    rows = []
-    for k in range(frames):
-        simulator.AdvanceTo((k + 0.5) * period)
-        rows.append(np.array(telemetry.Eval(controller_context)))
-    assert len(read) == frames
-    times = np.array([t for t, _ in read])
-    np.testing.assert_allclose(times, np.arange(frames) * period, atol=1e-9)
-    return built.target_image, [image for _, image in read], times, np.array(rows)
-
-
 @pytest.fixture(scope="module")
 def fig12_footage(tmp_path_factory):
     scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
     scenario.duration = DURATION
-    target, images, times, telemetry = closed_loop_frames(scenario)
+    target, images, times, telemetry = closed_loop_footage(scenario)
+    period = 1.0 / scenario.camera.rate_hz
+    assert len(images) == round(DURATION / period)
+    np.testing.assert_allclose(times, np.arange(len(images)) * period, atol=1e-9)
     folder = tmp_path_factory.mktemp("fig12_frames")
     write_frames(images, times, folder / "frames")
     write_png(target, folder / "target.png")

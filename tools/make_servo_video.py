@@ -22,48 +22,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
-from pushviz_drake.core.approach import Phase
-from pushviz_drake.diagram import build_diagram
 from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario_io import load_scenario
-from pushviz_drake.servo import FootageServo
+from pushviz_drake.servo import FootageServo, closed_loop_footage
 from pushviz_drake.viz.annotate import annotate_frame
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def closed_loop_frames(scenario, *, settle: float = 1.0):
-    """(target image, frames, adapter telemetry per frame) of a rendered closed-loop run.
-
-    The frames are the images the controller's feature extractor read, handed on by
-    ``build_diagram(on_frame=...)``'s CameraFrameRecorder (which has the extractor's events).
-    The telemetry row of frame k is read at (k + 1/2) * period, after every event of t_k, as
-    ``pushviz servo`` reads it (the run's adapter log, sampled at t_k itself, sees the
-    adapter before its update there)."""
-    read = []
-    built = build_diagram(scenario, on_frame=lambda t, rgb: read.append(rgb))
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
-    built.station.set_initial_state(context, scenario)
-    controller = built.controller.diagram
-    controller_context = controller.GetMyContextFromRoot(context)
-    telemetry = controller.GetOutputPort("adapter_telemetry")
-    period = 1.0 / scenario.camera.rate_hz
-    simulator.Initialize()
-    rows, done_at = [], None
-    k = 0
-    while k * period <= scenario.duration:
-        simulator.AdvanceTo((k + 0.5) * period)  # after the events of t_k
-        rows.append(np.array(telemetry.Eval(controller_context)))
-        if rows[-1][0] == Phase.DONE and done_at is None:
-            done_at = k * period
-        if done_at is not None and k * period - done_at >= settle:
-            break
-        k += 1
-    assert len(read) == len(rows), (len(read), len(rows))
-    return built.target_image, read, np.array(rows)
 
 
 def main() -> None:
@@ -76,7 +41,7 @@ def main() -> None:
 
     scenario = load_scenario(args.scenario)
     start = time.perf_counter()
-    target, frames, telemetry = closed_loop_frames(scenario)
+    target, frames, _, telemetry = closed_loop_footage(scenario, settle=1.0)
     print(f"closed loop: {len(frames)} frames, {time.perf_counter() - start:.0f} s")
 
     servo = FootageServo(scenario, target_image=target)
