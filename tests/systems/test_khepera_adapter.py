@@ -47,14 +47,10 @@ PARAMS = KheperaAdapterParams(
 )
 
 
-def _adapter():
-    return KheperaPusherAdapter(params=PARAMS, footprint=BOX)
-
-
-def _inputs(second_robot_seen: bool):
-    H = SCALE @ pose_matrix((-0.5, 0.0, 0.0))
-    H_target = SCALE @ pose_matrix((0.4, 0.0, 0.0))
-    selection = select_task(
+def _select(H, H_target):
+    """The Khepera task (face normals, the paper's gains) from the object's current and
+    target homographies."""
+    return select_task(
         H,
         H_target,
         BOX,
@@ -65,6 +61,16 @@ def _inputs(second_robot_seen: bool):
         directions="face_normal",
         pusher_radius=0.065,
     )
+
+
+def _adapter():
+    return KheperaPusherAdapter(params=PARAMS, footprint=BOX)
+
+
+def _inputs(second_robot_seen: bool):
+    H = SCALE @ pose_matrix((-0.5, 0.0, 0.0))
+    H_target = SCALE @ pose_matrix((0.4, 0.0, 0.0))
+    selection = _select(H, H_target)
     robots = (
         PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, 0.3), heading=(1.0, 0.0)),
         PusherFeatures(
@@ -115,17 +121,7 @@ def _role_after(first_frames_robot_1_seen: bool) -> tuple:
     Unseen, robot 1 reads at the image origin, W (0, 0): behind the box's far face, on P_L's
     side."""
     H = SCALE @ pose_matrix((-0.5, -0.3, 0.0))
-    selection = select_task(
-        H,
-        SCALE @ pose_matrix((0.4, -0.3, 0.0)),
-        BOX,
-        gains=Gains(k_rho=0.2, k_alpha=1.0, k_phi=0.4),
-        mu=0.5,
-        delta_gamma=math.radians(10.0),
-        margin=math.radians(5.0),
-        directions="face_normal",
-        pusher_radius=0.065,
-    )
+    selection = _select(H, SCALE @ pose_matrix((0.4, -0.3, 0.0)))
     robot_0 = PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, -0.4), heading=(1.0, 0))
     robot_1 = PusherFeatures(valid=True, position=SCALE[:2, :2] @ (-1.2, -0.7), heading=(1.0, 0))
     adapter = _adapter()
