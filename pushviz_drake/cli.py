@@ -454,6 +454,8 @@ def _simulate_and_write(args, scenario, outputs, meshcat, before_simulation) -> 
             sink.close()
     m = result.metrics
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
+    if result.termination == "infeasible":  # (the robots did not move)
+        print(f"{PROG}: {scenario.name}: {result.selection_message}", file=sys.stderr)
     print(
         f"{scenario.name}: {'SUCCESS' if m['success'] else 'FAILURE'}  position error "
         f"{100 * m['final_position_error_m']:.2f} cm, yaw error "

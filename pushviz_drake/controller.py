@@ -100,11 +100,17 @@ def target_features(scenario: Scenario, observation) -> ImageFeatures:
     return features
 
 
-def MakePushController(scenario: Scenario, *, target: ImageFeatures) -> PushController:  # noqa: N802
+def MakePushController(  # noqa: N802
+    scenario: Scenario, *, target: ImageFeatures, workspace_px=None
+) -> PushController:
     """Build the controller for ``scenario`` steering towards ``target`` (the target image's
-    features, :func:`target_features`). Built from ``without_ground_truth(scenario)``: the
-    poses and the camera model are NaN here."""
+    features, :func:`target_features`). ``workspace_px``: the region of the image the object
+    must stay in (pixel polygon; None: ``controller.workspace_px``, empty: the whole image),
+    for the ``auto`` planner. Built from ``without_ground_truth(scenario)``: the poses and the
+    camera model are NaN here."""
     scenario = without_ground_truth(scenario)
+    if workspace_px is not None:
+        scenario.controller.workspace_px = [list(map(float, p)) for p in workspace_px]
     kind = robot_kind(scenario)
     geometry = ObjectGeometry.from_scenario(scenario)
     builder = DiagramBuilder()

@@ -24,7 +24,12 @@ from pushviz_drake.controller import MakePushController, PushController, target_
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario import Scenario
-from pushviz_drake.station import MakePushStation, PushStation, target_observation
+from pushviz_drake.station import (
+    MakePushStation,
+    PushStation,
+    table_outline_px,
+    target_observation,
+)
 
 
 @dataclass
@@ -55,7 +60,9 @@ def build_diagram(scenario: Scenario, *, meshcat=None, on_frame=None) -> BuiltDi
     station = MakePushStation(scenario, meshcat=meshcat)
     observation = target_observation(scenario)
     target = target_features(scenario, observation)
-    controller = MakePushController(scenario, target=target)
+    # The usable region: the scenario's polygon, else the table's outline in the image.
+    workspace = scenario.controller.workspace_px or table_outline_px(scenario)
+    controller = MakePushController(scenario, target=target, workspace_px=workspace)
     builder.AddSystem(station.diagram)
     builder.AddSystem(controller.diagram)
     builder.Connect(

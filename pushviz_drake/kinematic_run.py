@@ -13,6 +13,7 @@ object, and their (v, omega) are (62)-(63) of the object command.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -26,7 +27,8 @@ from pushviz_drake.core.selection import select_task
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.scenario import Scenario
 
-_KINEMATIC_TERMINATION = {"converged": "converged", "stalled": "stopped", "timeout": "timeout"}
+_KINEMATIC_TERMINATION = {"converged": "converged", "stalled": "stopped", "timeout": "timeout",
+                          "infeasible": "infeasible"}
 
 
 def _compose(pose, point) -> np.ndarray:
@@ -92,42 +94,21 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         features(start).object_homography, features(target).object_homography, footprint,
         **settings,
     )
+    H_W = plane_to_image_homography(camera, o.height)
     if before_simulation is not None:
         before_simulation()
-    # The unicycle's body origin is the servo's reference point M (see select_task).
-    ref = selection.reference
-    start_M = np.array([*_compose(start, ref), start[2]])
-    target_M = np.array([*_compose(target, ref), target[2]])
-    arms, scale = selection.lever_arms, k.speed_scale
-    run = simulate_kinematic(
-        start=start_M,
-        target=target_M,
-        H=plane_to_image_homography(camera, o.height),
-        gains=gains,
-        max_speed=k.max_speed / scale,
-        speed_scale=scale,
-        dt=1.0 / scenario.camera.rate_hz,
-        duration=scenario.duration,
-        r_left=arms.left / scale,
-        r_right=arms.right / scale,
-        r_left_x=arms.left_x / scale,
-        r_right_x=arms.right_x / scale,
-        y_O=selection.y_O,
-        rho_tol_px=k.rho_tolerance_px,
-        phi_tol=math.radians(k.phi_tolerance_deg),
-        terminal_radius=k.terminal_radius_px,
-    )
-
+    run = manoeuvre = None
+    if k.planner == "auto":
+        run, manoeuvre = _auto_run(scenario, footprint, features, start, target, H_W, gains,
+                                   selection)
+    if run is None:  # the paper's planner, or a plan that is the paper's single leg
+        run = _joined([(_drive(scenario, selection, start, target, H_W, final=True,
+                               duration=scenario.duration, gains=gains), selection, 0.0)],
+                      p.radius)
+    selection = run.selection or selection
+    scale = k.speed_scale
     n = len(run.times)
-    X = _pose_matrices(run.poses)
-    object_poses = np.column_stack([_compose_all(X, -ref), run.poses[:, 2]])
-    heading = math.atan2(selection.y_O[1], selection.y_O[0])
-    centres = [selection.push.P_L - p.radius * selection.y_O,
-               selection.push.P_R - p.radius * selection.y_O]
-    pusher_poses = np.stack(
-        [np.column_stack([_compose_all(X, c - ref), run.poses[:, 2] + heading]) for c in centres],
-        axis=1,
-    )
+    object_poses, pusher_poses = run.object_poses, run.pusher_poses
     converged = run.termination == "converged"
     controller = np.full((n, len(CONTROLLER_TELEMETRY)), np.nan)
     columns = {name: i for i, name in enumerate(CONTROLLER_TELEMETRY)}
@@ -145,11 +126,11 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     adapter[:, a_columns["phase"]] = Phase.PUSH
     if converged:
         adapter[-1, a_columns["phase"]] = Phase.DONE
-    adapter[:, a_columns["selection_count"]] = 1
     adapter[:, a_columns["seen"]] = 1
-    for i, r_x in enumerate((arms.left_x, arms.right_x)):
+    adapter[:, a_columns["selection_count"]] = run.leg_index + 1
+    for i in range(2):
         # (62)-(63): robot speed = object speed + lateral lever arm x omega, in m/s.
-        adapter[:, a_columns[f"v_{i}"]] = scale * run.v + r_x * run.omega
+        adapter[:, a_columns[f"v_{i}"]] = scale * run.v + run.r_x[:, i] * run.omega
         adapter[:, a_columns[f"omega_{i}"]] = run.omega
     result = RunResult(
         scenario=scenario,
@@ -164,11 +145,175 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         frames=n,
         converged_time=float(run.times[-1]) if converged else None,
         termination=_KINEMATIC_TERMINATION[run.termination],
-        stop_reason="stalled" if run.termination == "stalled" else "",
-        selection_message="selected",
+        stop_reason={"stalled": "stalled", "infeasible": "infeasible"}.get(run.termination, ""),
+        selection_message=run.message,
         selection=selection,
-        selections=1,
+        selections=int(run.leg_index[-1]) + 1,
+        manoeuvre=manoeuvre,
         footprint=footprint,
     )
     result.metrics = run_metrics(result)
     return result
+
+
+def _drive(scenario, selection, pose, goal, H_W, *, final, duration, gains):
+    """The paper's single leg: the unicycle of the selection's reference point M from the
+    object at ``pose`` to ``goal`` (W)."""
+    k = scenario.controller
+    ref, arms, scale = selection.reference, selection.lever_arms, k.speed_scale
+    return simulate_kinematic(
+        start=np.array([*_compose(pose, ref), pose[2]]),
+        target=np.array([*_compose(goal, ref), goal[2]]),
+        H=H_W,
+        gains=gains,
+        max_speed=k.max_speed / scale,
+        speed_scale=scale,
+        dt=1.0 / scenario.camera.rate_hz,
+        duration=duration,
+        r_left=arms.left / scale,
+        r_right=arms.right / scale,
+        r_left_x=arms.left_x / scale,
+        r_right_x=arms.right_x / scale,
+        y_O=selection.y_O,
+        rho_tol_px=k.rho_tolerance_px,
+        phi_tol=math.radians(k.phi_tolerance_deg),
+        terminal_radius=k.terminal_radius_px,
+    )
+
+
+@dataclasses.dataclass
+class _Joined:
+    """The legs' runs end to end: times, object and pusher poses (W), image states and
+    commands, each robot's lateral lever arm, the leg of every row, the last termination."""
+
+    times: np.ndarray
+    object_poses: np.ndarray
+    pusher_poses: np.ndarray
+    image_states: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    r_x: np.ndarray
+    leg_index: np.ndarray
+    termination: str
+    message: str = "selected"
+    #: The last selection (the auto planner's); None: the paper's first one.
+    selection: object = None
+
+
+def _joined(pieces, radius: float) -> _Joined:
+    parts = []
+    for index, (run, selection, t0) in enumerate(pieces):
+        ref = selection.reference
+        X = _pose_matrices(run.poses)
+        objects = np.column_stack([_compose_all(X, -ref), run.poses[:, 2]])
+        heading = math.atan2(selection.y_O[1], selection.y_O[0])
+        centres = [c - radius * selection.y_O for c in (selection.push.P_L, selection.push.P_R)]
+        pushers = np.stack(
+            [np.column_stack([_compose_all(X, c - ref), run.poses[:, 2] + heading])
+             for c in centres], axis=1)
+        arms = selection.lever_arms
+        skip = 1 if index else 0  # each leg's first row is the previous leg's last
+        rows = slice(skip, None)
+        parts.append(dict(
+            times=run.times[rows] + t0, object_poses=objects[rows], pusher_poses=pushers[rows],
+            image_states=run.image_states[rows], v=run.v[rows], omega=run.omega[rows],
+            r_x=np.tile([arms.left_x, arms.right_x], (len(run.times) - skip, 1)),
+            leg_index=np.full(len(run.times) - skip, index)))
+    return _Joined(**{key: np.concatenate([p[key] for p in parts]) for key in parts[0]},
+                   termination=pieces[-1][0].termination)
+
+
+def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
+    """``controller.planner: auto`` on the unicycle: every frame the selector's decision
+    (:func:`~pushviz_drake.core.manoeuvre.auto_step`, on the projected image of the object
+    now), the servo's command towards its goal, and an exact step of (7) for the reference
+    point of the selection in force (G along a leg's carrot, M homing on the target); face
+    switches take no time (no robots). Returns the joined run and the planner's state; the
+    run is None when the plan is the paper's single leg (``first``: its selection), which
+    :func:`_drive` runs as for ``planner: paper``."""
+    from pushviz_drake.core.control_law import servo_command  # noqa: PLC0415
+    from pushviz_drake.core.manoeuvre import auto_step  # noqa: PLC0415
+    from pushviz_drake.core.selection import image_state_for  # noqa: PLC0415
+    from pushviz_drake.core.unicycle import unicycle_arc  # noqa: PLC0415
+    from pushviz_drake.robots import robot_kind  # noqa: PLC0415
+    from pushviz_drake.station import table_outline_px  # noqa: PLC0415
+    from pushviz_drake.systems.controller import SelectorParams  # noqa: PLC0415
+
+    k, radius = scenario.controller, scenario.pushers.radius
+    params = SelectorParams.from_scenario(
+        scenario, pusher_radius=robot_kind(scenario).pusher_radius(scenario))
+    workspace = k.workspace_px or table_outline_px(scenario)
+    params = dataclasses.replace(
+        params, workspace_px=tuple(tuple(float(c) for c in q) for q in workspace))
+    context = params.planner_context(footprint)
+    settings = params.select_task_settings()
+
+    def select(H, H_goal, only):
+        return select_task(H, H_goal, footprint, only=only, **settings)
+
+    dt, scale = 1.0 / scenario.camera.rate_hz, k.speed_scale
+    H_t = features(target).object_homography
+    pose, m, selection, home, goal, final, leg = np.array(start, float), None, None, None, \
+        None, True, -1
+    rows, termination, message = [], "timeout", ""
+    steps = int(round(scenario.duration / dt))
+    for i in range(steps + 1):
+        t = i * dt
+        H = features(pose).object_homography
+        step = auto_step(context, select, m, H, H_t, t, stall=False,
+                         current_y=None if selection is None else selection.y_O,
+                         homing_ready=home is not None, max_replans=k.max_replans)
+        m = step.manoeuvre
+        if i == 0 and m.paper_leg:
+            return None, m
+        if step.action == "infeasible":
+            termination, message = "infeasible", step.message
+            rows.append((t, pose.copy(), first, image_state_for(H, H_t, first.y_O)[0], 0.0,
+                         0.0, 0))
+            break
+        if step.action == "leg":
+            selection, home, goal, leg = step.selection, step.home, step.goal, leg + 1
+            message = step.message
+        elif step.action == "home":
+            selection, home, goal = home, None, None
+        elif step.action == "follow":
+            goal = step.goal
+        final = m.final
+        state, _, _ = image_state_for(H, H_t if goal is None else goal, selection.y_O,
+                                      selection.reference)
+        arms = selection.lever_arms
+        command = servo_command(
+            state, gains, r_left=arms.left / scale, r_right=arms.right / scale,
+            r_left_x=arms.left_x / scale, r_right_x=arms.right_x / scale,
+            max_speed=k.max_speed / scale, terminal_radius=k.terminal_radius_px)
+        rows.append((t, pose.copy(), selection, state, command.v, command.omega, leg))
+        if final and goal is None and state.rho_bar < k.rho_tolerance_px and \
+                abs(state.phi_bar) < math.radians(k.phi_tolerance_deg):
+            termination = "converged"
+            break
+        ref = selection.reference
+        M = _compose(pose, ref)
+        heading = math.atan2(selection.y_O[1], selection.y_O[0])
+        x, y, yaw = unicycle_arc(M[0], M[1], pose[2], scale * command.v, command.omega, dt=dt,
+                                 heading=heading)
+        pose = np.array([*_compose((x, y, yaw), -np.asarray(ref)), yaw])
+    return _rows_joined(rows, termination, message, radius, selection), m
+
+
+def _rows_joined(rows, termination, message, radius, selection) -> _Joined:
+    """The auto run's frames as a :class:`_Joined`."""
+    pushers, r_x = [], []
+    for _, pose, sel, *_ in rows:
+        heading = pose[2] + math.atan2(sel.y_O[1], sel.y_O[0])
+        pushers.append([[*_compose(pose, c - radius * sel.y_O), heading]
+                        for c in (sel.push.P_L, sel.push.P_R)])
+        arms = sel.lever_arms
+        r_x.append((arms.left_x, arms.right_x))
+    return _Joined(
+        times=np.array([r[0] for r in rows]), object_poses=np.array([r[1] for r in rows]),
+        pusher_poses=np.array(pushers),
+        image_states=np.array([[r[3].rho_bar, r[3].alpha_bar, r[3].phi_bar, r[3].psi_bar]
+                               for r in rows]),
+        v=np.array([r[4] for r in rows]), omega=np.array([r[5] for r in rows]),
+        r_x=np.array(r_x), leg_index=np.array([max(r[6], 0) for r in rows]),
+        termination=termination, message=message, selection=selection)

@@ -32,14 +32,20 @@ class RunResult:
     #: Simulated time at which the servo reported convergence (None: never).
     converged_time: float | None = None
     #: How the run ended: "converged" (servo within tolerance), "stopped" (a stall with no
-    #: re-selection left: robots halted) or "timeout" (the scenario's duration ran out).
+    #: re-selection left, or sight lost: robots halted), "infeasible" (the planner found no
+    #: way to the target: robots never moved) or "timeout" (the scenario's duration ran out).
     termination: str = "timeout"
-    #: For "stopped": "stalled" or "lost sight" (see core.approach.STOP_REASONS); else "".
+    #: For "stopped": "stalled" or "lost sight"; for "infeasible": "infeasible" (see
+    #: core.approach.STOP_REASONS); else "".
     stop_reason: str = ""
     selection_message: str = ""
     selection: object | None = None
-    #: Number of selections made (1 + the re-selections after stalls).
+    #: Number of selections made (1 + the re-selections after stalls; with the ``auto``
+    #: planner also one per new face).
     selections: int = 0
+    #: The ``auto`` planner's final state (:class:`~pushviz_drake.core.manoeuvre.Manoeuvre`:
+    #: the legs started, replans, planning time); None for ``paper``.
+    manoeuvre: object | None = None
     target_image: np.ndarray | None = None
     #: (N, 2) object footprint in its own frame (m).
     footprint: np.ndarray | None = None

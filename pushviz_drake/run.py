@@ -154,11 +154,12 @@ def run_scenario(
         wall_time=time.perf_counter() - wall_start,
         frames=int(round(context.get_time() * scenario.camera.rate_hz)) + 1,
         converged_time=done_at[0] if done_at else None,
-        termination="converged" if done_at else "stopped" if stopped_at else "timeout",
+        termination=_termination(done_at, stopped_at, adapter.stop_reason(adapter_context)),
         stop_reason=adapter.stop_reason(adapter_context),
         selection_message=selection_status.message,
         selection=selection_status.selection,
         selections=selection_status.count,
+        manoeuvre=selection_status.manoeuvre,
         target_image=built.target_image,
         footprint=station.scene.footprint,
     )
@@ -169,3 +170,11 @@ def run_scenario(
         )
     result.metrics = run_metrics(result)
     return result
+
+
+def _termination(done_at: list, stopped_at: list, stop_reason: str) -> str:
+    if done_at:
+        return "converged"
+    if stopped_at:
+        return "infeasible" if stop_reason == "infeasible" else "stopped"
+    return "timeout"

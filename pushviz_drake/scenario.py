@@ -208,8 +208,23 @@ class ControllerConfig:
     max_reselections: int = 3
     #: What drives the legs: "paper" (one leg, the motion direction and pushing points of
     #: Secs. 4-5 chosen once from the first image and re-chosen only after a stall: the
-    #: paper's own behaviour).
+    #: paper's own behaviour) or "auto" (a plan of legs from the first image and the target
+    #: image: pushed faces, face switches, intermediate image goals, replanned at each leg's
+    #: end, after a stall or a drift off the plan; see docs/planner.md).
     planner: str = "paper"
+    #: Where the object may go (``auto``): a convex polygon of image pixels [[u, v], ...]
+    #: (u right, v down), for example the table top's corners as seen in the image; empty:
+    #: the whole image. Either way the image frame less ``workspace_margin_px`` bounds it.
+    workspace_px: list[list[float]] = field(default_factory=list)
+    workspace_margin_px: float = 20.0
+    #: Free space (m) the plan keeps around the object's footprint for the pushers, beyond
+    #: their diameter.
+    plan_clearance: float = 0.02
+    #: The turning radius the plan uses, over the friction limit D / mu of one face (the
+    #: measured one: docs/planner.md).
+    turn_radius_factor: float = 1.25
+    #: Drift-, stall- and leg-caused replans at most (``auto``); then a stall stops.
+    max_replans: int = 8
     #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),
     #: (46) for the scenario's camera and task before simulating (see
     #: :mod:`pushviz_drake.evaluation.gain_check`) and warns about each failing one; true makes
@@ -313,7 +328,7 @@ class Scenario:
 
 MODES = ("rendered", "projected", "kinematic")
 SHAPES = ("box", "polygon")
-PLANNERS = ("paper",)
+PLANNERS = ("auto", "paper")
 
 
 def _reduce_plant_config(config: MultibodyPlantConfig):

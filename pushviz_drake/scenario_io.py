@@ -9,8 +9,10 @@ import math
 import typing
 from pathlib import Path
 
+import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
+from pushviz_drake.core.polygon import convex_polygon
 from pushviz_drake.core.selection import DIRECTION_MODES
 from pushviz_drake.robots import ROBOT_KINDS, robot_kind
 from pushviz_drake.scenario import MODES, PLANNERS, SHAPES, Scenario, ScenarioError
@@ -259,6 +261,17 @@ def validate_scenario(s: Scenario) -> None:
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
     _require(k.planner in PLANNERS, "controller.planner",
              f"must be one of {', '.join(PLANNERS)}")
+    _require(k.workspace_margin_px >= 0, "controller.workspace_margin_px", "must be >= 0")
+    _require(k.plan_clearance >= 0, "controller.plan_clearance", "must be >= 0")
+    _require(k.turn_radius_factor >= 1, "controller.turn_radius_factor", "must be >= 1")
+    _require(k.max_replans >= 0, "controller.max_replans", "must be >= 0")
+    if k.workspace_px:
+        _require(len(k.workspace_px) >= 3 and all(len(p) == 2 for p in k.workspace_px),
+                 "controller.workspace_px", "must be at least 3 points [u, v]")
+        try:
+            convex_polygon(np.asarray(k.workspace_px, dtype=float))
+        except ValueError as e:
+            raise ScenarioError(f"controller.workspace_px: not a convex polygon ({e})") from None
     _require(k.directions in DIRECTION_MODES, "controller.directions",
              f"must be one of {', '.join(DIRECTION_MODES)}")
     _require(s.duration > 0, "duration", "must be positive")

@@ -191,6 +191,28 @@ def target_observation(scenario: Scenario):
     )
 
 
+def table_outline_px(scenario: Scenario) -> list[list[float]]:
+    """The table top as the camera shows it, at the height of the object's top face (the
+    plane the controller's homographies map): its four corners in pixels (u, v), what a user
+    clicking the table's corners in the image would give ``controller.workspace_px``. The
+    station hands it to the controller like the target image; the controller clips it to the
+    image. Corners behind the camera are pulled in along the table's edges until in front."""
+    from pushviz_drake.robots import robot_kind  # noqa: PLC0415
+
+    lx, ly, _ = robot_kind(scenario).table_size
+    camera = pinhole_camera(scenario)
+    h = scenario.object.height
+    corners = []
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        for shrink in np.linspace(1.0, 0.05, 20):
+            uv = camera.project(np.array([sx * lx / 2 * shrink, sy * ly / 2, h]))
+            if np.all(np.isfinite(uv)) and camera.points_in_camera(
+                    np.array([sx * lx / 2 * shrink, sy * ly / 2, h]))[2] > 0.05:
+                corners.append([float(uv[0]), float(uv[1])])
+                break
+    return corners
+
+
 def initial_image(scenario: Scenario) -> np.ndarray:
     """The camera's first image: object at its initial pose, robots at their starts."""
     return render_image(scenario, object_pose=scenario.object.initial_pose, pushers=True)

@@ -42,9 +42,9 @@ class Phase(IntEnum):
 
 
 #: Why the pushers were halted (telemetry ``stop_reason``, an index into this): not halted, a
-#: stall with no re-selection left, or the object or a pusher out of sight for longer than
-#: the adapter's lost_timeout.
-STOP_REASONS = ("", "stalled", "lost sight")
+#: stall with no re-selection left, the object or a pusher out of sight for longer than
+#: the adapter's lost_timeout, or no plan to the target (the ``auto`` planner).
+STOP_REASONS = ("", "stalled", "lost sight", "infeasible")
 
 
 @dataclass(frozen=True)

@@ -238,3 +238,25 @@ def _inflated(data: bytes, shape: tuple, distance: float) -> np.ndarray:
         out[i] = polygon[i] + bisector * distance / max(float(bisector @ n1), 0.2)
     out.flags.writeable = False
     return out
+
+
+def clip_convex(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
+    """The intersection of two convex CCW polygons (Sutherland-Hodgman): (M, 2), CCW, empty
+    (0, 2) when they do not overlap."""
+    out = np.asarray(subject, dtype=float)
+    clip = np.asarray(clip, dtype=float)
+    for i in range(len(clip)):
+        a, b = clip[i], clip[(i + 1) % len(clip)]
+        if len(out) == 0:
+            break
+        side = _cross(b - a, out - a)  # >= 0: inside (left of a -> b)
+        kept = []
+        for j in range(len(out)):
+            p, q = out[j], out[(j + 1) % len(out)]
+            sp, sq = side[j], side[(j + 1) % len(out)]
+            if sp >= 0:
+                kept.append(p)
+            if (sp >= 0) != (sq >= 0):
+                kept.append(p + (q - p) * (sp / (sp - sq)))
+        out = np.array(kept).reshape(-1, 2)
+    return out

@@ -76,6 +76,10 @@ class Frame:
     converged: bool
     #: The servo's Lyapunov value (54) in this frame.
     lyapunov: float
+    #: Re-selections (or replans) the selector has made so far.
+    reselections: int = 0
+    #: The planner found no way to the target: halt before moving.
+    infeasible: bool = False
 
 
 def sight_lost(last_seen: float | None, time: float, lost_timeout: float) -> bool:
@@ -106,12 +110,20 @@ def next_phase_state(
         # Out of sight too long (the object or a pusher left the image, or is hidden): halt
         # rather than act on stale or missing features.
         return dataclasses.replace(state, phase=Phase.STOPPED, stop_reason="lost sight")
+    if frame.infeasible:
+        return dataclasses.replace(state, phase=Phase.STOPPED, stop_reason="infeasible")
     if not frame.selected or not frame.object_seen:
         return state
     phase, role, window, reason = state.phase, state.role, state.window, state.stop_reason
     count = state.count if state.count != 0 else frame.selection_count
     if frame.converged:
         phase = Phase.DONE
+    elif frame.selection_count > count and phase != Phase.RETREAT:
+        # A new leg on another face (the planner's): leave the object, then approach anew.
+        if phase in (Phase.CONTACT, Phase.PUSH):
+            phase, window = Phase.RETREAT, None
+        else:
+            phase, role, count = Phase.TRAVEL, None, frame.selection_count
     elif phase == Phase.RETREAT:
         if frame.arrived and frame.selection_count > count:
             phase, role, count = Phase.TRAVEL, None, frame.selection_count
@@ -124,7 +136,7 @@ def next_phase_state(
             min_decrease=stall_decrease,
         )
         if stalled:
-            phase = after_stall(frame.selection_count, max_reselections)
+            phase = after_stall(frame.reselections, max_reselections)
             if phase == Phase.STOPPED:
                 reason = "stalled"
             window = None
@@ -135,10 +147,10 @@ def next_phase_state(
     return PhaseState(phase, role, count, window, state.last_seen, reason)
 
 
-def after_stall(selection_count: int, max_reselections: int) -> Phase:
-    """RETREAT (for a new selection) while the re-selections so far (all selections but the
-    first) are fewer than ``max_reselections``, STOPPED after that."""
-    return Phase.RETREAT if selection_count - 1 < max_reselections else Phase.STOPPED
+def after_stall(reselections: int, max_reselections: int) -> Phase:
+    """RETREAT (for a new selection) while the re-selections (or replans) so far are fewer
+    than ``max_reselections``, STOPPED after that."""
+    return Phase.RETREAT if reselections < max_reselections else Phase.STOPPED
 
 
 def reselect_request(state: PhaseState) -> int:

@@ -111,6 +111,7 @@ def select_task(
     margin: float,
     directions: str = "optimal",
     pusher_radius: float = 0.0,
+    only: np.ndarray | None = None,
 ) -> Selection:
     """Motion direction (Sec. 4) and pushing points (Sec. 5) from the first and target images.
 
@@ -156,6 +157,9 @@ def select_task(
     arms' finger tips), which give the pushing points the lateral velocities -r_y omega of (5)
     and so turn the object about G. No sliding radius then limits the turn.
 
+    ``only``: the motion direction (object frame) imposed, for example by a planned leg's
+    face; its pushing points and reference point are chosen as above.
+
     Raises ValueError when the object already sits on its target (no direction to the goal),
     NoPushingRegionError when no direction at all is pushable.
     """
@@ -163,6 +167,13 @@ def select_task(
         raise ValueError(f"directions must be one of {DIRECTION_MODES}, got {directions!r}")
     footprint = np.asarray(footprint, dtype=float)
     k = dict(k_rho=gains.k_rho, k_alpha=gains.k_alpha, k_phi=gains.k_phi)
+    if only is not None:
+        y_O, push = _best_pushable(
+            H, H_target, footprint, np.asarray(only, dtype=float)[None, :], k, mu,
+            delta_gamma, margin, directions, pusher_radius,
+        )
+        return _selection(H, H_target, footprint, y_O, push, math.nan, True, directions,
+                          pusher_radius, margin, mu)
     found = select_motion_direction(H, H_target, gains, margin=margin, iterations=4)
     y_O, choice = found.y_O, found.choice
     searched = directions in ("face_normal", "face_normal_centre")
@@ -181,9 +192,14 @@ def select_task(
             H, H_target, footprint, candidates, k, mu, delta_gamma, margin, directions,
             pusher_radius,
         )
+    return _selection(H, H_target, footprint, y_O, push, choice.alpha_bar, searched, directions,
+                      pusher_radius, margin, mu)
+
+
+def _selection(H, H_target, footprint, y_O, push, alpha_optimal, searched, directions,
+               pusher_radius, margin, mu) -> Selection:
     reference = _reference(push, y_O, directions, pusher_radius)
     state, _, _ = image_state_for(H, H_target, y_O, reference)
-    depth = float((_ORIGIN - reference) @ y_O)
     a = math.pi / 2 - margin
     return Selection(
         y_O=y_O,
@@ -191,12 +207,29 @@ def select_task(
         normal_L=inward_normal(footprint, push.P_L),
         normal_R=inward_normal(footprint, push.P_R),
         state=state,
-        alpha_optimal=choice.alpha_bar,
+        alpha_optimal=alpha_optimal,
         feasible=bool(abs(state.alpha_bar) <= a + 1e-9 and abs(state.psi_bar) <= a + 1e-9),
         searched=searched,
         reference=reference,
-        sliding_radius=max(depth, 0.0) / mu,
+        sliding_radius=sliding_radius(reference, y_O, mu),
     )
+
+
+def sliding_radius(reference: np.ndarray, y_O: np.ndarray, mu: float) -> float:
+    """D / mu: the smallest turning radius (m) pushes at ``reference`` along ``y_O`` give the
+    object without the robots sliding along the face, D the depth of G ahead of the reference
+    (see :func:`select_task`)."""
+    depth = float((_ORIGIN - reference) @ y_O)
+    return max(depth, 0.0) / mu
+
+
+def turning_radius_of(footprint: np.ndarray, y_O: np.ndarray, *, mu: float, delta_gamma: float,
+                      directions: str, pusher_radius: float) -> float:
+    """The sliding radius (m) of a push along ``y_O`` with the pushing points and reference
+    point :func:`select_task` would choose (0 for G as the reference)."""
+    push = pushing_points(np.asarray(footprint, float), _ORIGIN, y_O, mu=mu,
+                          delta_gamma=delta_gamma)
+    return sliding_radius(_reference(push, y_O, directions, pusher_radius), y_O, mu)
 
 
 def _reference(

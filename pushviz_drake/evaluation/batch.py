@@ -36,6 +36,8 @@ CSV_COLUMNS = (
     "name", "mode", "success", "termination", "final_position_error_m", "final_yaw_error_deg",
     "converged_time_s", "initial_yaw_error_deg", "object_path_length_m",
     "reference_path_length_m", "dubins_length_m", "path_ratio", "reselections",
+    "planner", "legs", "face_switches", "replans", "repositioning_m", "planning_time_s",
+    "multiface_length_m", "multiface_path_ratio",
     "contact_loss_s", "sim_time_s", "wall_time_s", "error",
 )
 
@@ -291,6 +293,8 @@ def summarize(records: list[dict]) -> dict:
 
     n = len(records)
     ratios = [r["path_ratio"] for r in ran if r.get("success") and r.get("path_ratio")]
+    multiface = [r["multiface_path_ratio"] for r in ran
+                 if r.get("success") and r.get("multiface_path_ratio")]
     return {
         "scenarios": n,
         "successes": sum(bool(r.get("success")) for r in records),
@@ -300,6 +304,10 @@ def summarize(records: list[dict]) -> dict:
         "median_yaw_error_deg": median("final_yaw_error_deg"),
         "median_path_ratio": float(np.median(ratios)) if ratios else math.nan,
         "median_reselections": median("reselections"),
+        "median_multiface_path_ratio": float(np.median(multiface)) if multiface else math.nan,
+        "median_face_switches": median("face_switches"),
+        "median_planning_time_s": median("planning_time_s"),
+        "infeasible": sum(r.get("termination") == "infeasible" for r in ran),
         "stalled_or_stopped": sum(r.get("termination") == "stopped" for r in ran),
         "sim_time_s": float(sum(r.get("sim_time_s") or 0.0 for r in ran)),
         "worker_wall_time_s": float(sum(r.get("wall_time_s") or 0.0 for r in records)),

@@ -142,4 +142,59 @@ def run_metrics(result) -> dict:
         "selection": result.selection_message,
         "reselections": max(0, result.selections - 1),
         "random_seed": s.random_seed,
+        **plan_metrics(result),
     }
+
+
+def plan_metrics(result) -> dict:
+    """The ``auto`` planner's record of a run: its legs (motion direction in the object
+    frame, image goal, planned length), face switches, replans, planning time, how far the
+    pushers travelled off the object (repositioning: every frame not pushing, after the first
+    push began), and the object's path over a bound valid for pushing any face: the
+    Reeds-Shepp length of G at the tightest turning radius the plan used (OMPL), from the
+    start to where the object ended (as for the Dubins bound). For ``paper`` runs the legs
+    and the bound are absent (None) and the switches 0."""
+    s = result.scenario
+    phases = result.column("phase")
+    pushing = np.flatnonzero(phases == Phase.PUSH)
+    reposition = 0.0
+    if len(pushing):
+        steps = np.diff(result.pusher_poses[pushing[0]:, :, :2], axis=0)
+        moving = phases[pushing[0] + 1:] != Phase.PUSH
+        reposition = float(np.sum(np.hypot(steps[..., 0], steps[..., 1])[moving]))
+    m = result.manoeuvre
+    out = {"planner": s.controller.planner, "repositioning_m": reposition,
+           "legs": None, "face_switches": 0, "replans": max(0, result.selections - 1),
+           "planning_time_s": None, "multiface_length_m": None, "multiface_path_ratio": None,
+           "leg_records": None}
+    if m is None:
+        return out
+    legs = [dict(direction=list(r.direction), goal_point_px=list(r.goal_point),
+                 goal_direction=list(r.goal_direction), length_m=r.length,
+                 start_time_s=r.start_time) for r in m.legs]
+    switches = sum(1 for a, b in zip(m.legs, m.legs[1:], strict=False)
+                   if float(np.dot(a.direction, b.direction)) < 0.999)
+    out.update(legs=len(legs), face_switches=switches, replans=m.replans,
+               planning_time_s=m.planning_time, leg_records=legs)
+    radius = m.plan.axes[0].radius if m.plan is not None else None
+    if radius and len(m.legs):
+        bound = reeds_shepp_length(result.object_poses[0], result.object_poses[-1], radius)
+        out["multiface_length_m"] = bound
+        path = path_length(result.object_poses[:, :2])
+        out["multiface_path_ratio"] = path / bound if bound > 1e-6 else None
+    return out
+
+
+def reeds_shepp_length(start_pose, end_pose, radius: float) -> float:
+    """Shortest forwards-and-backwards path (m) of a point from one planar pose to another
+    with turns no tighter than ``radius`` (OMPL's Reeds-Shepp state space)."""
+    from ompl import base as ob  # noqa: PLC0415
+
+    space = ob.ReedsSheppStateSpace(float(radius))
+    a, b = space.allocState(), space.allocState()
+    for state, pose in ((a, start_pose), (b, end_pose)):
+        state.setX(float(pose[0]))
+        state.setY(float(pose[1]))
+        yaw = float(wrap(pose[2]))
+        state.setYaw(yaw - 2 * math.pi if yaw >= math.pi else yaw)
+    return float(space.distance(a, b))

@@ -5,6 +5,7 @@ These systems see image features only (and the object's own footprint): no poses
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -12,10 +13,20 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from pushviz_drake.core.angles import pixel_to_image
 from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
 from pushviz_drake.core.image_state import lyapunov_value
-from pushviz_drake.core.polygon import ContourError
-from pushviz_drake.core.selection import Selection, ServoGeometry, select_task, servo_geometry
+from pushviz_drake.core.manoeuvre import Manoeuvre, PlannerContext, auto_step, stall_value
+from pushviz_drake.core.plan_follow import FollowSettings
+from pushviz_drake.core.planning import PlanSettings
+from pushviz_drake.core.polygon import ContourError, clip_convex, convex_polygon
+from pushviz_drake.core.selection import (
+    Selection,
+    ServoGeometry,
+    select_task,
+    servo_geometry,
+    turning_radius_of,
+)
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.scenario import pushing_mu
@@ -28,8 +39,24 @@ class SelectionStatus(SharedValue):
 
     selection: Selection | None = None
     message: str = "waiting for a valid first image"
-    #: Number of selections made so far (1 after the first; each re-selection adds one).
+    #: Number of selections made so far (1 after the first; each re-selection, and with the
+    #: ``auto`` planner each new leg on another face, adds one).
     count: int = 0
+    #: The servo's goal this frame: the object homography of the goal pose (None: the
+    #: target image's), and whether it is the final one (the servo converges only on it).
+    goal: np.ndarray | None = None
+    final: bool = True
+    #: Re-selections (``paper``) or replans (``auto``) so far.
+    replans: int = 0
+    #: Why there is no plan (``auto``; the robots are then halted), "" otherwise.
+    infeasible: str = ""
+    #: The ``auto`` planner's state (None for ``paper``), and the selection that takes over
+    #: when the last leg homes on the target.
+    manoeuvre: Manoeuvre | None = None
+    home: Selection | None = None
+    #: Path (m) left on the current leg while its goal is a carrot (None: a fixed goal); the
+    #: adapters' stall test watches it instead of the Lyapunov value.
+    remaining: float | None = None
 
 
 
@@ -50,6 +77,14 @@ class SelectorParams:
     directions: str
     #: Radius (m) of the pushers' round contact part.
     pusher_radius: float
+    #: ``controller.planner`` ("auto" or "paper"), and the auto planner's settings.
+    planner: str = "paper"
+    max_replans: int = 0
+    workspace_px: tuple = ()
+    workspace_margin_px: float = 0.0
+    image_size: tuple = (0, 0)
+    plan_clearance: float = 0.0
+    turn_radius_factor: float = 1.0
 
     @classmethod
     def from_scenario(cls, scenario, *, pusher_radius: float) -> SelectorParams:
@@ -64,13 +99,56 @@ class SelectorParams:
             margin=math.radians(k.direction_margin_deg),
             directions=k.directions,
             pusher_radius=float(pusher_radius),
+            planner=k.planner,
+            max_replans=int(k.max_replans),
+            workspace_px=tuple(tuple(float(c) for c in p) for p in k.workspace_px),
+            workspace_margin_px=float(k.workspace_margin_px),
+            image_size=(int(scenario.camera.width), int(scenario.camera.height)),
+            plan_clearance=float(k.plan_clearance),
+            turn_radius_factor=float(k.turn_radius_factor),
         )
+
+    def planner_context(self, footprint: np.ndarray) -> PlannerContext:
+        """What the ``auto`` planner plans with (:mod:`pushviz_drake.core.manoeuvre`)."""
+        return planner_context(self, footprint)
 
     def select_task_settings(self) -> dict:
         """The keyword arguments of :func:`~pushviz_drake.core.selection.select_task`."""
         return dict(gains=self.gains, mu=self.mu, delta_gamma=self.delta_gamma,
                     margin=self.margin, directions=self.directions,
                     pusher_radius=self.pusher_radius)
+
+
+#: Smallest turning radius (m) a plan uses, for pushers that can turn the object about G.
+MIN_PLAN_RADIUS = 0.15
+
+
+def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerContext:
+    """The auto planner's context: the workspace (the scenario's polygon, or the image, less
+    the margin, in image-frame pixels), the turning radius of each push direction (the
+    friction limit D / mu of :func:`turning_radius_of` times ``turn_radius_factor``), and
+    the room the pushers need (their diameter plus ``plan_clearance``)."""
+    w, h = params.image_size
+    m = params.workspace_margin_px
+    frame = np.array([[m, h - m], [w - m, h - m], [w - m, m], [m, m]], dtype=float)  # pixels
+    region = convex_polygon(pixel_to_image(frame))  # CCW in the image frame (y up)
+    if params.workspace_px:
+        given = convex_polygon(pixel_to_image(np.array(params.workspace_px, dtype=float)))
+        region = clip_convex(given, region)
+        if len(region) < 3:
+            raise ValueError("controller.workspace_px: the polygon does not overlap the image")
+    footprint = np.asarray(footprint, dtype=float)
+
+    def radius_of(y):
+        r = turning_radius_of(footprint, y, mu=params.mu, delta_gamma=params.delta_gamma,
+                              directions=params.directions, pusher_radius=params.pusher_radius)
+        return max(params.turn_radius_factor * r, MIN_PLAN_RADIUS)
+
+    return PlannerContext(
+        footprint=footprint, workspace_px=region, radius_of=radius_of,
+        plan_settings=PlanSettings(room=2.0 * params.pusher_radius + params.plan_clearance),
+        follow_settings=FollowSettings(),
+    )
 
 
 @dataclass(frozen=True)
@@ -134,6 +212,10 @@ class DirectionAndPointSelector(LeafSystem):
         self._target = target_features
         self._footprint = np.asarray(footprint, dtype=float)
         self._settings = params.select_task_settings()
+        self._max_replans = params.max_replans
+        self._planner = (
+            params.planner_context(self._footprint) if params.planner == "auto" else None
+        )
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
@@ -146,6 +228,11 @@ class DirectionAndPointSelector(LeafSystem):
 
     def _update(self, context, state):
         status = context.get_abstract_state(int(self._state)).get_value()
+        if self._planner is not None:
+            new = self._auto_update(context, status)
+            if new is not status:
+                state.get_mutable_abstract_state(int(self._state)).set_value(new)
+            return
         if status.selection is not None:
             if not self._reselect.HasValue(context):
                 return
@@ -162,12 +249,56 @@ class DirectionAndPointSelector(LeafSystem):
                 **self._settings,
             )
             message = "selected" if status.count == 0 else f"re-selected ({status.count})"
-            status = SelectionStatus(selection=selection, message=message, count=status.count + 1)
+            status = SelectionStatus(selection=selection, message=message, count=status.count + 1,
+                                     replans=status.count)
         except (ContourError, ValueError) as e:
             status = SelectionStatus(
                 selection=None, message=f"no selection: {e}", count=status.count
             )
         state.get_mutable_abstract_state(int(self._state)).set_value(status)
+
+    # -- the auto planner (decisions in pushviz_drake.core.manoeuvre) -----------------------
+    def _select(self, H, H_goal, only):
+        return select_task(H, H_goal, self._footprint, only=only, **self._settings)
+
+    def _auto_update(self, context, status: SelectionStatus) -> SelectionStatus:
+        """Plan at the first valid frame; then follow the legs, a new selection at each face
+        switch, and replan after a stall (the adapter's ``reselect`` request) or a drift off
+        the plan (:func:`~pushviz_drake.core.manoeuvre.auto_step`)."""
+        if status.infeasible:
+            return status
+        features = self._features.Eval(context)
+        if not features.valid:
+            return status
+        stall = (status.manoeuvre is not None and self._reselect.HasValue(context)
+                 and int(self._reselect.Eval(context)[0]) == status.count)
+        try:
+            step = auto_step(
+                self._planner, self._select, status.manoeuvre, features.object_homography,
+                self._target.object_homography, context.get_time(), stall=stall,
+                current_y=None if status.selection is None else status.selection.y_O,
+                homing_ready=status.home is not None, max_replans=self._max_replans,
+            )
+        except (ContourError, ValueError) as e:
+            return dataclasses.replace(status, selection=None, message=f"no selection: {e}")
+        m = step.manoeuvre
+        if step.action == "wait":
+            return status
+        if step.action == "infeasible":
+            return SelectionStatus(message=step.message, count=status.count,
+                                   replans=m.replans, infeasible=m.infeasible, manoeuvre=m)
+        if step.action == "home":
+            return dataclasses.replace(status, selection=status.home, home=None, goal=None,
+                                       final=True, manoeuvre=m, remaining=None)
+        if step.action == "follow":
+            return dataclasses.replace(status, goal=step.goal, final=m.final, manoeuvre=m,
+                                       remaining=stall_value(m, step.goal is None))
+        return SelectionStatus(
+            selection=step.selection, message=step.message,
+            count=status.count + 1 if step.new_face else status.count, goal=step.goal,
+            final=m.final, replans=m.replans, manoeuvre=m, home=step.home,
+            remaining=stall_value(m, step.goal is None),
+        )
 
 
 @dataclass(frozen=True)
@@ -270,13 +401,13 @@ class VisualServoController(LeafSystem):
 
     def _measure(self, context) -> ServoOutput:
         features = self._features.Eval(context)
-        selection = self._selection.Eval(context).selection
+        status = self._selection.Eval(context)
+        selection = status.selection
         converged = bool(context.get_discrete_state(self._converged).GetAtIndex(0) > 0.5)
         if selection is None or not features.valid:
             return ServoOutput(active=False, converged=converged)
-        geometry = servo_geometry(
-            features.object_homography, self._target.object_homography, selection
-        )
+        goal = self._target.object_homography if status.goal is None else status.goal
+        geometry = servo_geometry(features.object_homography, goal, selection)
         arms = selection.lever_arms
         k = 1.0 / self._speed_scale
         command = servo_command(
@@ -303,7 +434,8 @@ class VisualServoController(LeafSystem):
 
     def _update(self, context, discrete_state):
         out = self._servo.Eval(context)
-        if out.active and not out.converged and self._within_tolerance(out.geometry):
+        final = self._selection.Eval(context).final
+        if out.active and not out.converged and final and self._within_tolerance(out.geometry):
             discrete_state.get_mutable_vector(self._converged).SetAtIndex(0, 1.0)
 
     def _calc_servo(self, context, output):

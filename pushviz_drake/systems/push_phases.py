@@ -63,7 +63,7 @@ class PushPhaseParams:
             speed_scale=float(k.speed_scale),
             stall_window=float(k.stall_window),
             stall_decrease=float(k.stall_decrease),
-            max_reselections=int(k.max_reselections),
+            max_reselections=int(k.max_replans if k.planner == "auto" else k.max_reselections),
             lost_timeout=float(k.lost_timeout),
         )
 
@@ -217,7 +217,10 @@ class PushPhaseAdapter(LeafSystem):
             selection_count=status.count,
             arrived=all(self._commands.Eval(context).arrived),
             converged=servo.converged,
-            lyapunov=servo.lyapunov,
+            # Along a planned leg the goal moves with the object: progress is the path left.
+            lyapunov=servo.lyapunov if status.remaining is None else status.remaining,
+            reselections=status.replans,
+            infeasible=bool(status.infeasible),
         )
         p = self._phases
         new = next_phase_state(

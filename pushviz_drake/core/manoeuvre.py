@@ -1,0 +1,268 @@
+"""The ``auto`` planner's decisions, one camera frame at a time: plan from the current and the
+target image, follow the legs, switch faces, replan (a stall, a drift off the plan).
+
+The state is a :class:`Manoeuvre`; :func:`manoeuvre_step` gives the next one. Each leg is
+driven by the paper's law towards the goal this module hands the servo (an object
+homography: the image the object would make at the goal pose); its motion direction and
+pushing points are the selector's (Secs. 4-5) restricted to the leg's face. A plan that is
+one forward leg along the face the paper's own selection picks is executed as the paper's
+single leg (the goal is the target image itself from the start), so tasks the paper's system
+parks are parked the same way.
+
+No camera model and no ground truth: the plan frame, the goals and the workspace come from
+the object's measured homographies (:mod:`pushviz_drake.core.planning`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from pushviz_drake.core.homography import apply_homography, map_direction
+from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
+from pushviz_drake.core.planning import (
+    NoPlanError,
+    Plan,
+    PlanSettings,
+    PushAxis,
+    goal_homography,
+    plan_manoeuvre,
+    plane_polygon,
+    push_axes,
+    rigid_pose,
+)
+
+
+@dataclass(frozen=True)
+class LegRecord:
+    """One leg as started, for the run's results: the pushed face's motion direction (object
+    frame), the goal's image point and direction (image-frame pixels, at G; for the last leg
+    the target's), the planned length (m of G's path), and the time it started (s)."""
+
+    direction: tuple
+    goal_point: tuple
+    goal_direction: tuple
+    length: float
+    start_time: float
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """Where the plan stands: the plan and the homography of its frame, the progress, and the
+    run's record (legs started, replans, planning time)."""
+
+    plan: Plan | None = None
+    H_plan: np.ndarray | None = None
+    progress: Progress = Progress()
+    #: The single paper leg (goal: the target image from the start).
+    paper_leg: bool = False
+    legs: tuple[LegRecord, ...] = ()
+    replans: int = 0
+    planning_time: float = 0.0
+    #: Why no plan exists ("" while one does or none was asked for).
+    infeasible: str = ""
+
+    @property
+    def leg(self):
+        return None if self.plan is None else self.plan.legs[self.progress.leg]
+
+    @property
+    def final(self) -> bool:
+        """The current leg is the last: the goal is (or becomes) the target itself."""
+        return self.plan is None or self.progress.leg == len(self.plan.legs) - 1
+
+
+@dataclass(frozen=True)
+class PlannerContext:
+    """What plans are made with: the object's footprint (object frame), the workspace polygon
+    (image-frame pixels), the turning radius of G pushing along a direction, the settings."""
+
+    footprint: np.ndarray
+    workspace_px: np.ndarray
+    radius_of: Callable[[np.ndarray], float]
+    plan_settings: PlanSettings
+    follow_settings: FollowSettings
+
+    def axes(self) -> tuple[PushAxis, ...]:
+        return push_axes(self.footprint, self.radius_of)
+
+
+def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
+              paper_direction: np.ndarray | None) -> tuple[Plan, bool]:
+    """A plan from the image now to the target image, and whether it is the paper's single leg
+    (one forward leg along ``paper_direction``, the paper selection's face). Raises
+    NoPlanError."""
+    goal = rigid_pose(H_now, H_target)
+    workspace = plane_polygon(H_now, context.workspace_px)
+    plan = plan_manoeuvre(goal, context.footprint, workspace, context.axes(),
+                          context.plan_settings)
+    paper = (
+        paper_direction is not None and plan.direct and len(plan.legs) == 1
+        and float(plan.legs[0].direction(plan.axes) @ paper_direction) > 0.999
+    )
+    return plan, paper
+
+
+def leg_record(state: Manoeuvre, H_target: np.ndarray, time_s: float) -> LegRecord:
+    """The record of the current leg of ``state`` as it starts."""
+    leg = state.leg
+    y = leg.direction(state.plan.axes)
+    H_goal = H_target if state.final else goal_homography(state.H_plan, leg.goal)
+    origin = np.zeros(2)
+    return LegRecord(
+        direction=tuple(float(c) for c in y),
+        goal_point=tuple(float(c) for c in apply_homography(H_goal, origin)),
+        goal_direction=tuple(float(c) for c in map_direction(H_goal, origin, y)),
+        length=leg.length,
+        start_time=float(time_s),
+    )
+
+
+def replan(context: PlannerContext, state: Manoeuvre, H_now, H_target, time_s: float,
+           *, paper_direction=None, counted: bool = True) -> Manoeuvre:
+    """``state`` with a new plan from the image now (its first leg recorded), or with
+    ``infeasible`` set when there is none."""
+    t0 = time.perf_counter()
+    replans = state.replans + (1 if counted else 0)
+    try:
+        plan, paper = make_plan(context, H_now, H_target, paper_direction)
+    except NoPlanError as e:
+        return dataclasses.replace(
+            state, plan=None, H_plan=None, replans=replans, infeasible=str(e),
+            planning_time=state.planning_time + time.perf_counter() - t0,
+        )
+    new = dataclasses.replace(
+        state, plan=plan, H_plan=np.asarray(H_now, dtype=float).copy(), progress=Progress(),
+        paper_leg=paper, replans=replans, infeasible="",
+        planning_time=state.planning_time + time.perf_counter() - t0,
+    )
+    return dataclasses.replace(new, legs=state.legs + (leg_record(new, H_target, time_s),))
+
+
+def goal_for(state: Manoeuvre, H_now: np.ndarray, H_target: np.ndarray,
+             settings: FollowSettings, time_s: float) -> tuple[Manoeuvre, np.ndarray, str]:
+    """This frame's servo goal (an object homography) and the event ("follow", "leg done",
+    "drift") with the state after it. The paper leg always aims at the target."""
+    if state.paper_leg:
+        return state, H_target, "follow"
+    pose = rigid_pose(state.H_plan, H_now)
+    step = follow_step(state.plan, state.progress, pose, settings)
+    state = dataclasses.replace(state, progress=step.progress)
+    if step.event == "leg done":
+        return state, H_target, step.event
+    if step.goal is None:
+        return state, H_target, step.event
+    carrot = pursuit_pose(pose, step.goal, state.leg.direction(state.plan.axes))
+    return state, goal_homography(state.H_plan, carrot), step.event
+
+
+def pursuit_pose(pose: np.ndarray, carrot: np.ndarray, y_O: np.ndarray) -> np.ndarray:
+    """The carrot's position with the object turned so that its motion direction ``y_O``
+    points from G now to the carrot. With that goal phi_bar equals alpha_bar and (25) becomes
+    omega = (k_phi - k_alpha) alpha_bar: it turns the object towards the carrot (pure pursuit
+    by the paper's own law), instead of the approach manoeuvre (25) makes for a goal whose
+    heading differs, which cancels the turn a moving goal needs."""
+    bearing = math.atan2(carrot[1] - pose[1], carrot[0] - pose[0])
+    if math.hypot(carrot[0] - pose[0], carrot[1] - pose[1]) < 1e-6:
+        return np.asarray(carrot, dtype=float).copy()
+    return np.array([carrot[0], carrot[1], bearing - math.atan2(y_O[1], y_O[0])])
+
+
+@dataclass(frozen=True)
+class AutoStep:
+    """One frame's decision of the ``auto`` planner (:func:`auto_step`).
+
+    ``action``: "wait" (nothing changes), "infeasible" (no plan at the start: halt), "leg"
+    (a leg starts: ``selection`` is the servo's now, on another face when ``new_face``),
+    "follow" (the same selection, this frame's ``goal``) or "home" (the last leg homes on
+    the target: ``selection`` is the one with the face's point M). ``goal``: the servo's
+    goal homography, None for the target image itself. ``home``: the M selection kept for
+    homing. ``message``: the selector's status line."""
+
+    manoeuvre: Manoeuvre
+    action: str
+    selection: object | None = None
+    home: object | None = None
+    goal: np.ndarray | None = None
+    new_face: bool = False
+    message: str = ""
+
+
+def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: float, *,
+              stall: bool, current_y, homing_ready: bool, max_replans: int) -> AutoStep:
+    """The ``auto`` planner's decision for one frame with valid features (``H``: the object's
+    homography now, ``H_t``: the target's). ``select(H, H_goal, only)`` is the selector's
+    choice of points (Secs. 4-5) for a motion direction ``only`` (None: the paper's own
+    choice). ``m`` None: the first frame (plan, or the paper's leg when one forward leg along
+    its face is the plan). ``stall``: the pushers gave up on this leg (replan). ``current_y``:
+    the motion direction pushed now. ``homing_ready``: the M selection is held for homing.
+
+    Legs end where the object passes their end: the rest is planned again from there (the
+    plan may keep the face). A drift off the plan replans too, at most ``max_replans`` times
+    in all with the stalls. A replan that finds nothing on the way falls back to the paper's
+    single leg from where the object is."""
+    if m is None:
+        paper = select(H, H_t, None)
+        m = replan(context, Manoeuvre(), H, H_t, t, paper_direction=paper.y_O, counted=False)
+        if m.paper_leg:
+            return AutoStep(m, "leg", selection=paper, new_face=True,
+                            message="selected (one leg)")
+        return _leg_step(context, select, m, H, H_t, t, new_face=True)
+    if stall:
+        return _leg_step(context, select, replan(context, m, H, H_t, t), H, H_t, t,
+                         new_face=True)
+    if m.paper_leg:
+        return AutoStep(m, "wait")
+    m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
+    if event == "leg done" or (event == "drift" and m.replans < max_replans):
+        # A new leg starts where the last one ended, not where it was planned to end.
+        m = replan(context, m, H, H_t, t, counted=event == "drift")
+        same = (m.leg is not None and current_y is not None
+                and float(m.leg.direction(m.plan.axes) @ current_y) > 0.999)
+        return _leg_step(context, select, m, H, H_t, t, new_face=not same)
+    if goal is H_t and homing_ready:
+        return AutoStep(m, "home")
+    return AutoStep(m, "follow", goal=None if goal is H_t else goal)
+
+
+def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> AutoStep:
+    """The decision that starts the current leg of ``m``."""
+    if m.infeasible and not m.legs:  # at the start: the robots never move
+        return AutoStep(m, "infeasible", message=f"infeasible: {m.infeasible}")
+    if m.infeasible:  # on the way: the paper's single leg from here is left to try
+        m = dataclasses.replace(m, paper_leg=True, infeasible="")
+        return AutoStep(m, "leg", selection=select(H, H_t, None), new_face=True,
+                        message=f"no plan from here, one leg (replan {m.replans})")
+    m, goal, _ = goal_for(m, H, H_t, context.follow_settings, t)
+    leg_goal = H_t if m.final else goal_homography(m.H_plan, m.leg.goal)
+    direction = m.leg.direction(m.plan.axes)
+    home = select(H, leg_goal, direction)
+    # Along a leg the servo steers G (the plan's point) after the carrot; the face's point M
+    # takes over when the last leg homes on the target.
+    track = dataclasses.replace(home, reference=np.zeros(2),
+                                sliding_radius=context.radius_of(direction))
+    message = f"planned: {len(m.plan.legs)} legs" + (f" (replan {m.replans})"
+                                                     if m.replans else "")
+    homing = goal is H_t
+    return AutoStep(m, "leg", selection=home if homing else track,
+                    home=None if homing else home, goal=None if homing else goal,
+                    new_face=new_face, message=message)
+
+
+#: The adapters' stall test sees exp(path left / STALL_LENGTH) while a carrot leads: a fall
+#: by the fraction ``stall_decrease`` is then STALL_LENGTH * -ln(1 - stall_decrease) of path
+#: (2 cm for 0.05) whatever is left.
+STALL_LENGTH = 0.4
+
+
+def stall_value(m: Manoeuvre, homing: bool) -> float | None:
+    """The stall test's value of the path left on the leg; None while homing on the target
+    or on the paper's single leg (the servo's Lyapunov value then serves)."""
+    if homing or m.paper_leg or m.plan is None:
+        return None
+    return math.exp(max(m.leg.length - m.progress.arc, 0.0) / STALL_LENGTH)

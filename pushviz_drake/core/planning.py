@@ -1,0 +1,474 @@
+"""Manoeuvre planning above the paper's law: legs of pushing along one body axis, forwards or
+(the opposite face) backwards, found with OMPL's Reeds-Shepp state space.
+
+Everything here is in the *plan frame* P: the object's own frame O at the moment the plan is
+made, reached from the image through the object's measured homography (object top-face metres
+to image pixels) and nothing else. The target pose in P is ``H_plan^-1 H_target`` (a rigid
+motion: both homographies map the same plane), and a workspace polygon given in image pixels
+maps into P through ``H_plan^-1``. No camera model, no ground truth (the design's hard rule).
+
+The object moves as a car along a body *axis* ``y`` (a face's inward normal): pushing that face
+moves it along +y, pushing the opposite face along -y. Two round pushers pushing one face and
+turning with the object carry it about points on the line through their centres; friction at
+the face bounds the curvature (``Selection.sliding_radius``). Forwards and backwards with a
+bounded curvature is the Reeds-Shepp car: a reversal (a cusp of the path) is a face switch, and
+each stretch between cusps is one *leg* driven by the paper's law (24)-(25). An object without
+an opposite face for an axis (a triangle) is a Dubins car along it: forwards only.
+
+The state is valid when the footprint, grown by ``room`` (where the pushers must fit, behind a
+face and on their way round to the other one), lies inside the workspace. A start or a target
+nearer the edge than that is allowed as far as it already intrudes (never further): the
+clearance demanded is the smaller of ``room`` and what the start and the target leave.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pushviz_drake.core.angles import wrap_angle
+from pushviz_drake.core.homography import apply_homography, invert_homography
+from pushviz_drake.core.polygon import face_normals, inflate_polygon
+from pushviz_drake.core.unicycle import pose_matrix
+
+#: Angle (rad) within which an inward face normal counts as opposite to an axis.
+OPPOSITE_TOL = math.radians(5.0)
+#: Sampling step (m) of a planned path when it is cut into legs and checked.
+PATH_STEP = 0.01
+#: How far (m) the target may seem to leave the workspace (the homographies' noise at the
+#: image's edge) before it counts as outside.
+TARGET_SLACK = 0.05
+
+
+class NoPlanError(ValueError):
+    """No manoeuvre keeps the object (and the room its pushers need) inside the workspace."""
+
+
+@dataclass(frozen=True)
+class PushAxis:
+    """A body axis to push along: ``y`` (unit, object frame) and the smallest turning radius
+    (m) of the object's centre G the pushes give along it; ``reversible`` when an opposite
+    face can push it back."""
+
+    y: np.ndarray
+    radius: float
+    reversible: bool
+
+    @property
+    def angle(self) -> float:
+        return math.atan2(float(self.y[1]), float(self.y[0]))
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """How plans are made."""
+
+    #: Free space (m) kept around the footprint: the pushers' diameter and a clearance.
+    room: float
+    #: OMPL's RRTConnect, when neither the direct path nor one stop is valid: its time
+    #: budget (s) per axis and final direction (and as much again to simplify); 0: not tried.
+    time_limit: float = 0.2
+    #: Legs shorter than this (m, travelled by G) are merged into their neighbours.
+    min_leg: float = 0.08
+    #: Length (m) of the straight push onto the target that ends every plan.
+    final_approach: float = 0.3
+    #: Seed of OMPL's sampler (set before each search, see :func:`_seed_ompl`).
+    seed: int = 1
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One stretch of pushing along ``axis`` (index into the plan's axes), forwards (+y) or
+    backwards (-y, the opposite face): the sampled object poses (K, 3) in P, from the leg's
+    start to its goal, and their arc lengths (m, travelled by G)."""
+
+    axis: int
+    forward: bool
+    poses: np.ndarray
+    arc: np.ndarray
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.poses[-1]
+
+    @property
+    def length(self) -> float:
+        return float(self.arc[-1])
+
+    def direction(self, axes: tuple[PushAxis, ...]) -> np.ndarray:
+        """The motion direction of this leg in the object frame (the pushed face's normal)."""
+        y = axes[self.axis].y
+        return np.asarray(y if self.forward else -y, dtype=float)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A sequence of legs from the object's pose at planning time (the origin of P) to the
+    target (``goal``, in P)."""
+
+    legs: tuple[Leg, ...]
+    axes: tuple[PushAxis, ...]
+    goal: np.ndarray
+    #: True when the shortest Reeds-Shepp (or Dubins) path itself was valid.
+    direct: bool
+    #: Wall time (s) the plan took.
+    planning_time: float
+
+    @property
+    def length(self) -> float:
+        return float(sum(leg.length for leg in self.legs))
+
+    @property
+    def face_switches(self) -> int:
+        return sum(1 for a, b in zip(self.legs, self.legs[1:], strict=False)
+                   if (a.axis, a.forward) != (b.axis, b.forward))
+
+
+def rigid_pose(H_from: np.ndarray, H_to: np.ndarray) -> np.ndarray:
+    """The planar pose (x, y, yaw) of the body seen through ``H_to`` in the frame of the body
+    seen through ``H_from`` (both: body metres -> image pixels, one plane): the rigid part of
+    ``H_from^-1 H_to`` (exact for exact homographies; the nearest rotation otherwise)."""
+    M = invert_homography(H_from) @ np.asarray(H_to, dtype=float)
+    M = M / M[2, 2]
+    yaw = math.atan2(M[1, 0] - M[0, 1], M[0, 0] + M[1, 1])
+    return np.array([M[0, 2], M[1, 2], yaw])
+
+
+def plane_polygon(H_plan: np.ndarray, polygon_px: np.ndarray) -> np.ndarray:
+    """An image-frame polygon (pixels, y up) carried into P through ``H_plan^-1``, CCW."""
+    points = apply_homography(invert_homography(H_plan), np.asarray(polygon_px, dtype=float))
+    area = 0.5 * float(np.sum(points[:, 0] * np.roll(points[:, 1], -1)
+                              - np.roll(points[:, 0], -1) * points[:, 1]))
+    return points if area > 0 else points[::-1].copy()
+
+
+def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
+    """One axis per face normal (a box: four faces, two axes), each with an opposite face or
+    none; ``radius_of(y)`` gives the turning radius (m) of G pushing along ``y``. Opposite
+    faces share one axis (the one met first), ordered by radius, smallest first."""
+    normals = face_normals(np.asarray(footprint, dtype=float))
+    axes, used = [], set()
+    for i, y in enumerate(normals):
+        if i in used:
+            continue
+        opposite = [j for j, n in enumerate(normals)
+                    if j != i and j not in used and float(n @ -y) > math.cos(OPPOSITE_TOL)]
+        used.add(i)
+        used.update(opposite[:1])
+        radius = float(radius_of(y))
+        if opposite:
+            radius = max(radius, float(radius_of(normals[opposite[0]])))
+        axes.append(PushAxis(y=y.copy(), radius=radius, reversible=bool(opposite)))
+    return tuple(sorted(axes, key=lambda a: a.radius))
+
+
+def outside_distance(points: np.ndarray, region: np.ndarray) -> float:
+    """How far (m) the farthest of ``points`` lies outside the convex CCW ``region``
+    (negative: all inside, by that margin)."""
+    a = region
+    edges = np.roll(a, -1, axis=0) - a
+    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    signed = np.einsum("pkj,kj->pk", points[:, None, :] - a[None, :, :], outward)
+    return float(np.max(signed))
+
+
+def placed(polygon: np.ndarray, pose) -> np.ndarray:
+    """``polygon`` (object frame) placed at planar ``pose`` in P."""
+    X = pose_matrix(pose)
+    return polygon @ X[:2, :2].T + X[:2, 2]
+
+
+def _outside(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np.ndarray:
+    """(N,) how far the farthest vertex of ``polygon`` placed at each of ``poses`` lies outside
+    the convex CCW ``region`` (negative: inside by that margin)."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    edges = np.roll(region, -1, axis=0) - region
+    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    x = c[:, None] * polygon[:, 0] - s[:, None] * polygon[:, 1] + poses[:, :1]
+    y = s[:, None] * polygon[:, 0] + c[:, None] * polygon[:, 1] + poses[:, 1:2]
+    signed = ((x[:, :, None] - region[:, 0]) * outward[:, 0]
+              + (y[:, :, None] - region[:, 1]) * outward[:, 1])
+    return signed.max(axis=(1, 2))
+
+
+@dataclass(frozen=True)
+class _Checker:
+    """Where the object and its pushers fit. Every pose: the footprint inside the workspace.
+    Along a path, by the direction of motion: also the strip ``room`` deep behind the pushed
+    face (where the pushers are), and at the start and at every cusp (where the pushers go
+    round the object to the other face) the footprint grown by ``room`` all round. Each test
+    allows what the start or the target already intrude (``*_slack``)."""
+
+    bare: np.ndarray
+    room: float
+    region: np.ndarray
+    bare_slack: float
+    room_slack: float
+
+    def violations(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) how far each pose of ``poses`` (N, 3) is from fitting (<= 0: it fits)."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        return _outside(self.bare, poses, self.region) - self.bare_slack
+
+    def valid(self, pose) -> bool:
+        return bool(self.violations(pose)[0] <= 1e-9)
+
+    def path_valid(self, poses: np.ndarray, axis: PushAxis) -> bool:
+        """The path (N, 3) sampled densely along ``axis`` fits, pushers included."""
+        if np.max(self.violations(poses)) > 1e-9:
+            return False
+        signs = motion_signs(poses, axis)
+        for sign in (1, -1):
+            at = np.flatnonzero(signs == sign)
+            if len(at):
+                behind = np.vstack([self.bare, self.bare - sign * self.room * axis.y])
+                if np.max(_outside(behind, poses[at], self.region)) - self.room_slack > 1e-9:
+                    return False
+        turns = np.concatenate([[0], np.flatnonzero(np.diff(signs) != 0) + 1])
+        grown = inflate_polygon(self.bare, self.room)
+        return bool(np.max(_outside(grown, poses[turns], self.region)) - self.room_slack <= 1e-9)
+
+
+def motion_signs(poses: np.ndarray, axis: PushAxis) -> np.ndarray:
+    """(N,) +1 where G moves along +y of ``axis`` from the sample on, -1 along -y (the last
+    sample and steps that only turn take their neighbours' sign)."""
+    step = np.diff(poses[:, :2], axis=0)
+    heading = poses[:-1, 2] + axis.angle
+    along = step[:, 0] * np.cos(heading) + step[:, 1] * np.sin(heading)
+    moving = np.hypot(step[:, 0], step[:, 1]) > 1e-9
+    sign = np.where(along >= 0.0, 1, -1)
+    last = 1
+    for i in range(len(sign)):
+        if moving[i]:
+            last = sign[i]
+        else:
+            sign[i] = last
+    return np.concatenate([sign, sign[-1:]]) if len(sign) else np.ones(len(poses), dtype=int)
+
+
+def make_checker(footprint, workspace, room, start, goal) -> _Checker:
+    """The validity test for a plan from ``start`` to ``goal`` (see :class:`_Checker`)."""
+    bare = np.asarray(footprint, dtype=float)
+    region = np.asarray(workspace, dtype=float)
+    ends = np.array([start, goal], dtype=float)
+    if _outside(bare, ends[1:], region)[0] > TARGET_SLACK:
+        raise NoPlanError("the target pose does not leave the object inside the workspace")
+    grown = inflate_polygon(bare, room)
+    return _Checker(
+        bare=bare, room=float(room), region=region,
+        bare_slack=max(0.0, float(np.max(_outside(bare, ends, region)))),
+        room_slack=max(0.0, float(np.max(_outside(grown, ends, region)))),
+    )
+
+
+def plan_manoeuvre(
+    goal: np.ndarray,
+    footprint: np.ndarray,
+    workspace: np.ndarray,
+    axes: tuple[PushAxis, ...],
+    settings: PlanSettings,
+) -> Plan:
+    """The shortest plan found from the origin of P (the object now) to ``goal`` (x, y, yaw in
+    P) that keeps the object inside ``workspace`` (convex CCW polygon in P, metres): for each
+    axis, the direct shortest Reeds-Shepp (Dubins, without an opposite face) path when it is
+    valid, else the best path through one stop pose, else OMPL's RRTConnect within
+    ``settings.time_limit`` and its simplified path. Raises
+    NoPlanError when no axis gives one."""
+    t0 = time.perf_counter()
+    start = np.zeros(3)
+    goal = np.asarray(goal, dtype=float)
+    checker = make_checker(footprint, workspace, settings.room, start, goal)
+    best = None
+    for direct_only in (True, False):
+        for index, axis in enumerate(axes):
+            for sign in (1, -1) if axis.reversible else (1,):
+                approach = final_approach(goal, axis, sign, settings.final_approach)
+                poses = _ompl_path(axis, start, approach[0], checker, workspace, settings,
+                                   direct_only)
+                if poses is None:
+                    continue
+                poses = np.vstack([poses, approach[1:]])
+                if not checker.path_valid(poses, axis):
+                    continue
+                legs = _legs(poses, index, axis, settings.min_leg)
+                cost = sum(leg.length for leg in legs) + SWITCH_COST * (len(legs) - 1)
+                if best is None or cost < best[0]:
+                    best = (cost, legs, direct_only)
+        if best is not None:
+            break
+    if best is None:
+        raise NoPlanError(
+            f"no path keeps the object and {settings.room:.2f} m around it inside the workspace"
+        )
+    return Plan(legs=tuple(best[1]), axes=tuple(axes), goal=goal, direct=best[2],
+                planning_time=time.perf_counter() - t0)
+
+
+def final_approach(goal: np.ndarray, axis: PushAxis, sign: int, length: float) -> np.ndarray:
+    """Poses (K, 3) of a straight push of ``length`` (m) onto ``goal`` along ``sign`` times the
+    axis (the last leg ends so: the paper's law homes on the target from straight behind it,
+    where it converges, rather than from beside it)."""
+    y = sign * np.asarray(axis.y, dtype=float)
+    c, s = math.cos(goal[2]), math.sin(goal[2])
+    direction = np.array([c * y[0] - s * y[1], s * y[0] + c * y[1]])
+    n = max(2, int(math.ceil(length / PATH_STEP)) + 1)
+    back = np.linspace(length, 0.0, n)
+    poses = np.tile(np.asarray(goal, dtype=float), (n, 1))
+    poses[:, :2] -= back[:, None] * direction
+    return poses
+
+
+def _car_state(space, pose, axis: PushAxis):
+    s = space.allocState()
+    s.setX(float(pose[0]))
+    s.setY(float(pose[1]))
+    yaw = float(wrap_angle(pose[2] + axis.angle))
+    s.setYaw(yaw - 2.0 * math.pi if yaw >= math.pi else yaw)  # SO(2) bounds: [-pi, pi)
+    return s
+
+
+def _seed_ompl(seed: int) -> None:
+    """OMPL's global seed, set before every search so that a plan does not depend on the
+    plans made before it in the process (OMPL reports the reseeding as an error; its log is
+    silenced)."""
+    from ompl import util as ou  # noqa: PLC0415
+
+    ou.setLogLevel(ou.LOG_NONE)  # its messages would only repeat what the plan reports
+    ou.RNG.setSeed(int(seed))
+
+
+def _ompl_path(axis, start, goal, checker, workspace, settings, direct_only):
+    """Sampled object poses (N, 3) of a valid path along ``axis``, or None."""
+    from ompl import base as ob  # noqa: PLC0415
+    from ompl import geometric as og  # noqa: PLC0415
+
+    space = ob.ReedsSheppStateSpace(axis.radius) if axis.reversible else \
+        ob.DubinsStateSpace(axis.radius)
+    bounds = ob.RealVectorBounds(2)
+    lo, hi = workspace.min(axis=0), workspace.max(axis=0)
+    for i in range(2):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    a, b = _car_state(space, start, axis), _car_state(space, goal, axis)
+
+    def to_pose(s):
+        return np.array([s.getX(), s.getY(), wrap_angle(s.getYaw() - axis.angle)])
+
+    def sample(states):
+        out = [to_pose(states[0])]
+        for s0, s1 in zip(states, states[1:], strict=False):
+            n = max(2, int(math.ceil(space.distance(s0, s1) / PATH_STEP)) + 1)
+            tmp = space.allocState()
+            for k in range(1, n):
+                space.interpolate(s0, s1, k / (n - 1), tmp)
+                out.append(to_pose(tmp))
+        return np.array(out)
+
+    direct = sample([a, b])
+    if checker.path_valid(direct, axis):
+        return direct
+    if direct_only:
+        return None
+    via = _one_stop_path(space, a, b, axis, checker, workspace, sample, to_pose)
+    if via is not None or settings.time_limit <= 0:
+        return via
+    _seed_ompl(settings.seed)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(lambda s: checker.valid(to_pose(s)))
+    ss.getSpaceInformation().setStateValidityCheckingResolution(
+        PATH_STEP / max(space.getMaximumExtent(), 1e-6)
+    )
+    ss.setStartAndGoalStates(a, b)
+    ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
+    # (A termination condition written in Python deadlocks OMPL's checker thread: the
+    # budget is in seconds, so this last resort may differ between a busy and a quiet run.)
+    if not ss.solve(settings.time_limit) or not ss.haveExactSolutionPath():
+        return None
+    ss.simplifySolution(settings.time_limit)
+    path = ss.getSolutionPath()
+    poses = sample(list(path.getStates()))
+    return poses if checker.path_valid(poses, axis) else None
+
+
+#: Cost (m of path) of one face switch when choosing among candidate paths: the pushers'
+#: trip round the object takes about as long as pushing this far.
+SWITCH_COST = 0.5
+#: Grid of the stop poses of :func:`_one_stop_path`: spacing (m) and headings.
+STOP_SPACING = 0.12
+STOP_HEADINGS = 16
+#: Candidates checked (shortest first) once one valid path is known, and at most in all.
+STOP_CHECKS = 12
+STOP_TRIES = 80
+
+
+def _one_stop_path(space, a, b, axis, checker, workspace, sample, to_pose):
+    """The cheapest valid path through one stop pose: the shortest Reeds-Shepp paths start ->
+    stop -> goal over a grid of stops (valid poses in the workspace), tried in order of length;
+    the cost is the length plus ``SWITCH_COST`` per face switch. None when none is valid."""
+    lo, hi = workspace.min(axis=0), workspace.max(axis=0)
+    xs = np.arange(lo[0] + STOP_SPACING / 2, hi[0], STOP_SPACING)
+    ys = np.arange(lo[1] + STOP_SPACING / 2, hi[1], STOP_SPACING)
+    yaws = np.linspace(-math.pi, math.pi, STOP_HEADINGS, endpoint=False)
+    grid = np.array(np.meshgrid(xs, ys, yaws, indexing="ij")).reshape(3, -1).T
+    stops = grid[checker.violations(grid) <= 1e-9]
+    scored = []
+    for p in stops:
+        s = _car_state(space, p, axis)
+        scored.append((space.distance(a, s) + space.distance(s, b), s))
+    scored.sort(key=lambda item: item[0])
+    best, checks = None, 0
+    for tries, (length, s) in enumerate(scored):
+        if tries >= STOP_TRIES or (
+            best is not None and (checks >= STOP_CHECKS or length >= best[0])
+        ):
+            break
+        poses = sample([a, s, b])
+        if not checker.path_valid(poses, axis):
+            continue
+        checks += 1
+        cost = length + SWITCH_COST * (len(_legs(poses, 0, axis, 0.0)) - 1)
+        if best is None or cost < best[0]:
+            best = (cost, poses)
+    return None if best is None else best[1]
+
+
+def _legs(poses: np.ndarray, axis_index: int, axis: PushAxis, min_leg: float) -> list[Leg]:
+    """Cut sampled poses into legs where the motion along the axis reverses (the cusps)."""
+    dist = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    sign = motion_signs(poses, axis)[:-1]
+    pieces, begin = [], 0
+    for i in range(1, len(sign) + 1):
+        if i == len(sign) or sign[i] != sign[begin]:
+            pieces.append((begin, i, sign[begin] > 0))
+            begin = i
+    # Pieces too short to be worth a face switch (a wiggle at a cusp) are left out; what
+    # remains joins up by direction (the gap, under ``min_leg``, is closed by the servo).
+    kept = [(lo, hi, fw) for lo, hi, fw in pieces if float(np.sum(dist[lo:hi])) >= min_leg]
+    if not kept:
+        kept = [(0, len(dist), pieces[-1][2] if pieces else True)]
+    legs: list[Leg] = []
+    for lo, hi, forward in kept:
+        segment = poses[lo:hi + 1]
+        if legs and legs[-1].forward == forward:
+            segment = np.vstack([legs[-1].poses, segment])
+            legs.pop()
+        step_len = np.hypot(*np.diff(segment[:, :2], axis=0).T)
+        arc = np.concatenate([[0.0], np.cumsum(step_len)])
+        legs.append(Leg(axis=axis_index, forward=bool(forward), poses=segment, arc=arc))
+    return legs
+
+
+def pose_in_plan(H_plan: np.ndarray, H_now: np.ndarray) -> np.ndarray:
+    """The object's pose now (measured through ``H_now``) in the plan frame of ``H_plan``."""
+    return rigid_pose(H_plan, H_now)
+
+
+def goal_homography(H_plan: np.ndarray, pose) -> np.ndarray:
+    """The object homography the object would have at ``pose`` (in P): the image goal."""
+    return np.asarray(H_plan, dtype=float) @ pose_matrix(pose)

@@ -1,0 +1,82 @@
+"""Following a plan frame by frame (core.plan_follow) and the auto planner's decisions
+(core.manoeuvre)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pushviz_drake.core.manoeuvre import Manoeuvre, pursuit_pose, stall_value
+from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
+from pushviz_drake.core.planning import Leg, Plan, PushAxis
+
+AXIS = PushAxis(y=np.array([0.0, 1.0]), radius=0.5, reversible=True)
+SETTINGS = FollowSettings()
+
+
+def _straight_leg(length, forward=True, n=101):
+    """A leg along +y (or -y) of the object at yaw 0, from the origin."""
+    s = np.linspace(0.0, length, n)
+    sign = 1.0 if forward else -1.0
+    poses = np.column_stack([np.zeros(n), sign * s, np.zeros(n)])
+    return Leg(axis=0, forward=forward, poses=poses, arc=s)
+
+
+def _plan(*legs):
+    return Plan(legs=tuple(legs), axes=(AXIS,), goal=legs[-1].goal, direct=True,
+                planning_time=0.0)
+
+
+def test_the_carrot_leads_by_the_lookahead_along_the_leg():
+    plan = _plan(_straight_leg(1.0), _straight_leg(0.5, forward=False))
+    step = follow_step(plan, Progress(), np.array([0.0, 0.2, 0.0]), SETTINGS)
+    assert step.event == "follow"
+    assert step.progress.arc == pytest.approx(0.2, abs=0.011)
+    assert step.goal[1] == pytest.approx(0.2 + SETTINGS.lookahead, abs=0.011)
+
+
+def test_past_the_end_of_a_leg_the_carrot_runs_on_and_the_leg_ends():
+    plan = _plan(_straight_leg(0.5), _straight_leg(0.5, forward=False))
+    near = follow_step(plan, Progress(0, 0.3), np.array([0.0, 0.3, 0.0]), SETTINGS)
+    assert near.event == "follow" and near.goal[1] == pytest.approx(0.7, abs=1e-9)  # beyond
+    done = follow_step(plan, Progress(0, 0.45), np.array([0.0, 0.49, 0.0]), SETTINGS)
+    assert done.event == "leg done" and done.progress == Progress(1, 0.0)
+
+
+def test_the_last_leg_gives_way_to_the_target_near_its_end():
+    plan = _plan(_straight_leg(1.0))
+    far = follow_step(plan, Progress(), np.array([0.0, 0.2, 0.0]), SETTINGS)
+    assert far.goal is not None
+    near = follow_step(plan, Progress(0, 0.6), np.array([0.0, 1.0 - 0.9 * SETTINGS.home_distance,
+                                                            0.0]), SETTINGS)
+    assert near.goal is None and near.event == "follow"
+
+
+def test_a_drift_off_the_path_asks_for_a_new_plan():
+    plan = _plan(_straight_leg(1.0), _straight_leg(0.5, forward=False))
+    off = np.array([SETTINGS.drift_distance + 0.05, 0.2, 0.0])
+    assert follow_step(plan, Progress(), off, SETTINGS).event == "drift"
+    turned = np.array([0.0, 0.2, SETTINGS.drift_angle + 0.1])
+    assert follow_step(plan, Progress(), turned, SETTINGS).event == "drift"
+
+
+def test_pursuit_points_the_motion_direction_at_the_carrot():
+    carrot = np.array([0.3, 0.4, 1.0])
+    for y in (np.array([0.0, 1.0]), np.array([1.0, 0.0]), np.array([0.0, -1.0])):
+        goal = pursuit_pose(np.zeros(3), carrot, y)
+        c, s = math.cos(goal[2]), math.sin(goal[2])
+        direction = np.array([c * y[0] - s * y[1], s * y[0] + c * y[1]])
+        assert np.allclose(direction, carrot[:2] / np.linalg.norm(carrot[:2]))
+        assert np.allclose(goal[:2], carrot[:2])
+
+
+def test_the_stall_value_falls_by_a_fixed_path_length_per_fraction():
+    plan = _plan(_straight_leg(1.0))
+    a = stall_value(Manoeuvre(plan=plan, progress=Progress(0, 0.1)), False)
+    b = stall_value(Manoeuvre(plan=plan, progress=Progress(0, 0.12)), False)
+    c = stall_value(Manoeuvre(plan=plan, progress=Progress(0, 0.82)), False)
+    d = stall_value(Manoeuvre(plan=plan, progress=Progress(0, 0.84)), False)
+    assert (a - b) / a == pytest.approx((c - d) / c)  # 2 cm is the same fraction anywhere
+    assert stall_value(Manoeuvre(plan=plan), True) is None

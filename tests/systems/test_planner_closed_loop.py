@@ -1,0 +1,84 @@
+"""The ``auto`` planner in the closed loop (projected: contact physics, exact image points):
+the paper's own task stays one leg, a task no plan reaches ends before the robots move, and a
+task beyond one forward leg parks through face switches."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pushviz_drake.run import run_scenario
+from pushviz_drake.scenario import Pose2d
+from pushviz_drake.scenario_io import load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: ``auto`` on the paper's Fig. 12 task ends this close (m, deg) to the ``paper`` run.
+SAME_AS_PAPER_M, SAME_AS_PAPER_DEG = 1e-3, 0.1
+#: An infeasible task: the robots may not have moved more than this (m) when it ends.
+NOT_MOVED_M = 1e-3
+#: The planned task below parks within the scenario's success tolerances by this time (s;
+#: measured: 167 s).
+PLANNED_DURATION = 300.0
+
+
+def _fig12(mode="projected"):
+    scenario = load_scenario(EXAMPLES / "khepera_fig12.yaml")
+    scenario.mode = mode
+    return scenario
+
+
+@pytest.mark.slow
+def test_the_paper_task_under_auto_is_the_paper_single_leg():
+    results = {}
+    for planner in ("paper", "auto"):
+        scenario = _fig12()
+        scenario.controller.planner = planner
+        results[planner] = run_scenario(scenario)
+    paper, auto = results["paper"], results["auto"]
+    assert auto.metrics["success"] and paper.metrics["success"]
+    assert auto.selection_message == "selected (one leg)"
+    assert auto.metrics["legs"] == 1 and auto.metrics["face_switches"] == 0
+    d = auto.object_poses[-1] - paper.object_poses[-1]
+    assert math.hypot(d[0], d[1]) < SAME_AS_PAPER_M
+    assert abs(math.degrees(d[2])) < SAME_AS_PAPER_DEG
+
+
+@pytest.mark.slow
+def test_a_half_turn_where_the_box_stands_is_infeasible_and_nothing_moves():
+    # A 180 deg turn of the 0.8 x 0.4 m box on the spot, at the table's centre: no sequence
+    # of single-face pushes with the pushers' room fits the 2 x 1.5 m table (core test).
+    scenario = _fig12()
+    scenario.controller.planner = "auto"
+    scenario.object.initial_pose = Pose2d(0.0, 0.0, 0.0)
+    scenario.object.target_pose = Pose2d(0.0, 0.0, 180.0)
+    result = run_scenario(scenario)
+    assert result.termination == "infeasible"
+    assert result.stop_reason == "infeasible"
+    assert result.selection_message.startswith("infeasible: ")
+    moved = np.linalg.norm(result.pusher_poses[-1, :, :2] - result.pusher_poses[0, :, :2], axis=1)
+    assert np.max(moved) < NOT_MOVED_M
+    assert result.sim_time < 2.0
+
+
+@pytest.mark.slow
+def test_a_task_beyond_one_forward_leg_parks_through_face_switches():
+    # A target 0.2 m to the side with 90 deg of turn: well inside the turning circle of one
+    # forward push (0.54 m), so the paper's single leg cannot park it.
+    scenario = _fig12()
+    scenario.duration = PLANNED_DURATION
+    scenario.object.initial_pose = Pose2d(-0.1, 0.0, 90.0)
+    scenario.object.target_pose = Pose2d(0.1, 0.0, 0.0)
+    paper = copy.deepcopy(scenario)
+    scenario.controller.planner = "auto"
+    result = run_scenario(scenario)
+    m = result.metrics
+    assert m["success"], (m["termination"], m["final_position_error_m"], m["final_yaw_error_deg"])
+    assert m["face_switches"] >= 1
+    assert m["planning_time_s"] is not None and m["planning_time_s"] < 10.0
+    paper.controller.planner = "paper"
+    paper.duration = 90.0
+    assert not run_scenario(paper).metrics["success"]  # the paper's single leg does not park it
