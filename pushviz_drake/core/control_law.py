@@ -68,10 +68,17 @@ def control_law(
     most rho_t sin(alpha_t), rho_t and alpha_t their values on entering. (Blending (25) into
     this over the radius was tried: on the Fig. 12 run it left 3.3 deg.)
     """
-    v = gains.k_rho * state.rho_bar * math.cos(state.alpha_bar)  # (24)
-    if state.rho_bar < terminal_radius:
-        return v, -gains.k_phi * state.phi_bar
-    omega = gains.k_phi * state.phi_bar - gains.k_alpha * state.alpha_bar  # (25)
+    return _law(state.rho_bar, state.alpha_bar, state.phi_bar, gains, terminal_radius)
+
+
+def _law(
+    rho: float, alpha: float, phi: float, gains: Gains, terminal_radius: float
+) -> tuple[float, float]:
+    """:func:`control_law` on the three floats of the image state."""
+    v = gains.k_rho * rho * math.cos(alpha)  # (24)
+    if rho < terminal_radius:
+        return v, -gains.k_phi * phi
+    omega = gains.k_phi * phi - gains.k_alpha * alpha  # (25)
     return v, omega
 
 
@@ -127,12 +134,32 @@ def servo_command(
     terminal_radius: float = 0.0,
 ) -> ObjectCommand:
     """Control law (24)-(25), then forward-motion limits (43)-(44), then pusher saturation."""
-    v_raw, omega_raw = control_law(state, gains, terminal_radius=terminal_radius)
+    return ObjectCommand(*servo_values(
+        state.rho_bar, state.alpha_bar, state.phi_bar, gains, r_left=r_left, r_right=r_right,
+        r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed,
+        terminal_radius=terminal_radius,
+    ))
+
+
+def servo_values(
+    rho_bar: float,
+    alpha_bar: float,
+    phi_bar: float,
+    gains: Gains,
+    *,
+    r_left: float,
+    r_right: float,
+    r_left_x: float,
+    r_right_x: float,
+    max_speed: float,
+    terminal_radius: float = 0.0,
+) -> tuple[float, float, float, float, bool, float]:
+    """:func:`servo_command` on floats, for loops that keep the image state as floats: the
+    fields of its ObjectCommand as a tuple (v, omega, v_raw, omega_raw, limited, scale)."""
+    v_raw, omega_raw = _law(rho_bar, alpha_bar, phi_bar, gains, terminal_radius)
     v, omega = forward_motion_limits(v_raw, omega_raw, r_left=r_left, r_right=r_right)
     limited = (v != v_raw) or (omega != omega_raw)
     v, omega, scale = saturate_speeds(
         v, omega, r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed
     )
-    return ObjectCommand(
-        v=v, omega=omega, v_raw=v_raw, omega_raw=omega_raw, limited=limited, scale=scale
-    )
+    return v, omega, v_raw, omega_raw, limited, scale

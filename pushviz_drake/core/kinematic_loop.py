@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
-from pushviz_drake.core.control_law import Gains, servo_command
+from pushviz_drake.core.control_law import Gains, servo_values
 from pushviz_drake.core.direction import DirectionChoice, select_motion_direction
 from pushviz_drake.core.homography import apply_homography, invert_homography, map_direction
-from pushviz_drake.core.image_state import RHO_EPS, ImageState, image_state
+from pushviz_drake.core.image_state import RHO_EPS
 from pushviz_drake.core.push_points import PushPoints, pushing_points
 from pushviz_drake.core.unicycle import pose_matrix, unicycle_arc
 
@@ -71,69 +71,64 @@ def _features(H: np.ndarray, pose, y_O: np.ndarray) -> tuple[np.ndarray, np.ndar
     return apply_homography(H_O, origin), map_direction(H_O, origin, y_O)
 
 
-class StepBuffers:
-    """Scratch arrays :func:`measure_image_state` fills instead of allocating, one set per loop:
-    the pose matrix (its last row fixed), the Jacobian and the two atan2 argument pairs."""
+def image_features(
+    h, x: float, y: float, yaw: float, y_O
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """:func:`_features` on plain floats: the image G of the body origin and the unit image
+    direction of body direction ``y_O`` there, the object at (x, y, yaw).
 
-    def __init__(self) -> None:
-        self.X = np.zeros((3, 3))
-        self.X[2, 2] = 1.0
-        self.X_flat = self.X.reshape(-1)
-        self.J = np.zeros((2, 2))
-        self.J_flat = self.J.reshape(-1)
-        self.cross = np.zeros(2)
-        self.dot = np.zeros(2)
-        self.angles = np.zeros(2)
+    ``h``: the world-plane homography's rows (``H.tolist()``). G is the homography applied to
+    the world point (x, y); the direction is its Jacobian there (``homography_jacobian``)
+    times the world direction of y_O, without the Jacobian's positive factor 1 / w**2 (w the
+    homogeneous coordinate), which a unit direction does not see.
+    """
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = h
+    gx = h00 * x + h01 * y + h02
+    gy = h10 * x + h11 * y + h12
+    gw = h20 * x + h21 * y + h22
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx = c * y_O[0] - s * y_O[1]  # y_O in the world
+    wy = s * y_O[0] + c * y_O[1]
+    tilt = h20 * wx + h21 * wy
+    d0 = (h00 * wx + h01 * wy) * gw - gx * tilt
+    d1 = (h10 * wx + h11 * wy) * gw - gy * tilt
+    norm = math.hypot(d0, d1)
+    return (gx / gw, gy / gw), (d0 / norm, d1 / norm)
 
 
 def measure_image_state(
-    H: np.ndarray, x: float, y: float, yaw: float, y_O: np.ndarray, G_star, y_star,
-    buffers: StepBuffers | None = None,
-) -> tuple[ImageState, np.ndarray, tuple[float, float], tuple[float, float]]:
-    """The step's measurement: (x̄, H_O, G, y) for the object at pose (x, y, yaw).
+    h, x: float, y: float, yaw: float, y_O, G_star, y_star
+) -> tuple[tuple[float, float, float, float], tuple[float, float], tuple[float, float]]:
+    """The step's measurement on plain floats: ((rho_bar, alpha_bar, phi_bar, psi_bar), G, y)
+    for the object at pose (x, y, yaw), G and y of :func:`image_features`.
 
-    Bit for bit ``image_state(G, G_star, y, y_star)`` with G, y of :func:`_features`
-    (``H_O = H @ pose_matrix(pose)``), on plain floats: at the body origin the homography's
-    point and Jacobian reduce to its last column exactly (the zero coordinates contribute
-    exact zeros in any summation order), so only the matrix products that round (H_O, the
-    Jacobian times y_O, the squared norm) and the transcendental functions stay NumPy calls,
-    the same calls as the general path (one arctan2 call for both angles: elementwise).
-    ``buffers``: scratch arrays to reuse across steps (a fresh set when None).
+    The arithmetic of :func:`~pushviz_drake.core.image_state.image_state` (eq. (6)), angles in
+    (-pi, pi], alpha_bar = 0 below ``RHO_EPS``. It agrees with the NumPy path (``H @
+    pose_matrix(pose)``, ``apply_homography``, ``map_direction``, ``image_state``) to the
+    last bits only: NumPy's small matrix products run in the BLAS library's kernels (fused
+    multiply-adds on this kind of CPU, so their last bits depend on the machine), these are
+    plain IEEE products and sums, the same on every machine.
     """
-    b = StepBuffers() if buffers is None else buffers
-    c, s = math.cos(yaw), math.sin(yaw)
-    b.X_flat[:6] = (c, -s, x, s, c, y)
-    H_O = H @ b.X
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = H_O.tolist()
-    G = (a02 / a22, a12 / a22)  # apply_homography(H_O, 0)
-    den2 = a22**2  # homography_jacobian(H_O, 0): num = (a02, a12), den = a22
-    b.J_flat[:] = (
-        (a00 * a22 - a02 * a20) / den2,
-        (a01 * a22 - a02 * a21) / den2,
-        (a10 * a22 - a12 * a20) / den2,
-        (a11 * a22 - a12 * a21) / den2,
-    )
-    d = b.J @ y_O  # map_direction: d / |d|, |d| = sqrt(d . d) as np.linalg.norm
-    norm = math.sqrt(d.dot(d))
-    d0, d1 = d.tolist()
-    yx, yy = d0 / norm, d1 / norm
-    # image_state (6) with signed_angle's arithmetic
-    ux, uy = G_star[0] - G[0], G_star[1] - G[1]
-    rho = float(np.hypot(ux, uy))
+    (gx, gy), (yx, yy) = image_features(h, x, y, yaw, y_O)
+    ux, uy = G_star[0] - gx, G_star[1] - gy
+    rho = math.hypot(ux, uy)
     if not math.isfinite(rho):
         raise ValueError("image points must be finite")
     sx, sy = y_star
-    b.cross[:] = (ux * yy - uy * yx, sx * yy - sy * yx)
-    b.dot[:] = (ux * yx + uy * yy, sx * yx + sy * yy)
-    alpha, phi = np.arctan2(b.cross, b.dot, out=b.angles).tolist()
+    alpha = math.atan2(ux * yy - uy * yx, ux * yx + uy * yy) if rho >= RHO_EPS else 0.0
+    phi = math.atan2(sx * yy - sy * yx, sx * yx + sy * yy)
     if alpha <= -math.pi:
         alpha += _TWO_PI
     if phi <= -math.pi:
         phi += _TWO_PI
-    if not rho >= RHO_EPS:
-        alpha = 0.0
-    state = ImageState(rho_bar=rho, alpha_bar=alpha, phi_bar=phi, psi_bar=wrap_angle(phi - alpha))
-    return state, H_O, G, (yx, yy)
+    return (rho, alpha, phi, wrap_angle(phi - alpha)), (gx, gy), (yx, yy)
+
+
+def _image_point(h, x: float, y: float) -> tuple[float, float]:
+    """The homography ``h`` (rows) applied to the world point (x, y)."""
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = h
+    w = h20 * x + h21 * y + h22
+    return (h00 * x + h01 * y + h02) / w, (h10 * x + h11 * y + h12) / w
 
 
 def simulate_kinematic(
@@ -191,6 +186,7 @@ def simulate_kinematic(
     H = np.asarray(H, dtype=float)
     start = np.asarray(start, dtype=float)
     target = np.asarray(target, dtype=float)
+    h = H.tolist()
     if y_O is None:
         found = select_motion_direction(
             H @ pose_matrix(start), H @ pose_matrix(target), gains, margin=margin,
@@ -199,12 +195,14 @@ def simulate_kinematic(
         y_O, choice = found.y_O, found.choice
     else:
         y_O = np.asarray(y_O, dtype=float) / np.linalg.norm(y_O)
-        G, y = _features(H, start, y_O)
-        G_star, y_star = _features(H, target, y_O)
-        alpha = image_state(G, G_star, y, y_star).alpha_bar
-        choice = DirectionChoice(alpha, alpha, True, alpha, alpha)
+        choice = None
     theta_O = math.atan2(y_O[1], y_O[0])  # body angle of the motion direction
-    G_star, y_star = _features(H, target, y_O)  # the target image: measured once
+    y_O_f = tuple(y_O.tolist())
+    x, y, yaw = (float(q) for q in start)
+    G_star, y_star = image_features(h, *(float(q) for q in target), y_O_f)  # measured once
+    if choice is None:
+        alpha = measure_image_state(h, x, y, yaw, y_O_f, G_star, y_star)[0][1]
+        choice = DirectionChoice(alpha, alpha, True, alpha, alpha)
 
     push = None
     points_O = None
@@ -213,48 +211,49 @@ def simulate_kinematic(
         G0, y0 = _features(H, start, y_O)
         contour = apply_homography(H_start, np.asarray(footprint_O, dtype=float))
         push = pushing_points(contour, G0, y0, mu=mu, delta_gamma=delta_gamma)
-        points_O = apply_homography(invert_homography(H_start), np.array([push.P_L, push.P_R]))
+        points_O = apply_homography(
+            invert_homography(H_start), np.array([push.P_L, push.P_R])
+        ).tolist()
 
     n_steps = int(math.ceil(duration / dt - 1e-9))
     poses, states, vs, omegas, scales = [], [], [], [], []
     termination = "timeout"
     limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
-    G_star, y_star = tuple(G_star.tolist()), tuple(y_star.tolist())
-    x, y, yaw = (float(q) for q in start)
-    buffers = StepBuffers()
     # The loop of simulate_unicycle (exact arcs), on floats: a command at k = 0 .. n_steps,
     # the last one not applied.
     for k in range(n_steps + 1):
-        state, H_O, G, y_img = measure_image_state(
-            H, x, y, yaw, y_O, G_star, y_star, buffers
-        )
+        state, (gx, gy), (yx, yy) = measure_image_state(h, x, y, yaw, y_O_f, G_star, y_star)
         if points_O is not None:
-            r_img = apply_homography(H_O, points_O) - np.array(G)
-            x_axis = np.array([y_img[1], -y_img[0]])
-            limits = dict(
-                r_left=float(np.hypot(*r_img[0])),
-                r_right=float(np.hypot(*r_img[1])),
-                r_left_x=float(r_img[0] @ x_axis),
-                r_right_x=float(r_img[1] @ x_axis),
+            c, s = math.cos(yaw), math.sin(yaw)
+            arms = []
+            for px, py in points_O:  # the pushing points' lever arms in the image
+                ix, iy = _image_point(h, x + c * px - s * py, y + s * px + c * py)
+                arms.append((ix - gx, iy - gy))
+            (lx, ly), (rx, ry) = arms
+            limits = dict(  # the image x axis of the motion frame: y turned by -90 deg
+                r_left=math.hypot(lx, ly), r_right=math.hypot(rx, ry),
+                r_left_x=lx * yy - ly * yx, r_right_x=rx * yy - ry * yx,
             )
-        cmd = servo_command(
-            state, gains, max_speed=max_speed, terminal_radius=terminal_radius, **limits
+        rho, _, phi, _ = state
+        v, omega, _, _, _, scale = servo_values(
+            rho, state[1], phi, gains, max_speed=max_speed, terminal_radius=terminal_radius,
+            **limits,
         )
         poses.append((x, y, yaw))
-        states.append((state.rho_bar, state.alpha_bar, state.phi_bar, state.psi_bar))
-        vs.append(cmd.v)
-        omegas.append(cmd.omega)
-        scales.append(cmd.scale)
-        if state.rho_bar < rho_tol_px and abs(state.phi_bar) < phi_tol:
+        states.append(state)
+        vs.append(v)
+        omegas.append(omega)
+        scales.append(scale)
+        if rho < rho_tol_px and abs(phi) < phi_tol:
             termination = "converged"
             break
-        V = cmd.v * speed_scale
-        if V * dt < _STALL_STEP and abs(cmd.omega * dt) < _STALL_STEP:
+        V = v * speed_scale
+        if V * dt < _STALL_STEP and abs(omega * dt) < _STALL_STEP:
             termination = "stalled"
             break
         if k == n_steps:
             break
-        x, y, yaw = unicycle_arc(x, y, yaw, V, cmd.omega, dt=dt, heading=theta_O)
+        x, y, yaw = unicycle_arc(x, y, yaw, V, omega, dt=dt, heading=theta_O)
 
     poses_arr = np.array(poses)
     final = poses_arr[-1]

@@ -13,6 +13,7 @@ from pushviz_drake.core.control_law import (
     forward_motion_limits,
     saturate_speeds,
     servo_command,
+    servo_values,
 )
 from pushviz_drake.core.image_state import ImageState
 
@@ -179,3 +180,17 @@ def test_inside_the_terminal_radius_the_heading_is_steered_to_zero():
     # ill-defined this close to the goal, is ignored; v is (24).
     assert omega == pytest.approx(-0.4 * phi)
     assert v == pytest.approx(0.2 * 15.0 * math.cos(alpha))
+
+
+@given(
+    rho=st.floats(0.0, 2000.0),
+    alpha=st.floats(-math.pi, math.pi),
+    phi=st.floats(-math.pi, math.pi),
+    terminal=st.sampled_from([0.0, 5.0]),
+)
+def test_servo_values_are_servo_command_on_floats(rho, alpha, phi, terminal):
+    """The loops' float form gives the ObjectCommand's fields bit for bit."""
+    arms = dict(r_left=120.0, r_right=80.0, r_left_x=-70.0, r_right_x=60.0, max_speed=100.0)
+    cmd = servo_command(state(rho, alpha, phi), KHEPERA, terminal_radius=terminal, **arms)
+    values = servo_values(rho, alpha, phi, KHEPERA, terminal_radius=terminal, **arms)
+    assert values == (cmd.v, cmd.omega, cmd.v_raw, cmd.omega_raw, cmd.limited, cmd.scale)

@@ -12,6 +12,7 @@ from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.image_state import image_state
 from pushviz_drake.core.kinematic_loop import (
     KinematicResult,
+    image_features,
     measure_image_state,
     simulate_kinematic,
 )
@@ -256,10 +257,17 @@ def test_sweep_without_the_angular_limit_always_succeeds():
     assert all(ok)
 
 
-def test_step_measurement_is_the_general_path_bit_for_bit():
+# The loop's float measurement against the NumPy path: NumPy's small matrix products run in
+# BLAS kernels (fused multiply-adds), the loop's in plain IEEE arithmetic, so they agree to
+# rounding: a few ulps of 1000 px coordinates and of angles.
+PIXEL_ROUNDING_TOL = 1e-9  # px
+ANGLE_ROUNDING_TOL = 1e-12  # rad
+
+
+def test_step_measurement_is_the_general_path_to_rounding():
     """measure_image_state, the loop's float version, equals apply_homography, map_direction
-    and image_state on H @ pose_matrix(pose) exactly, for both cameras and random poses
-    (near the goal too, where alpha_bar is 0)."""
+    and image_state on H @ pose_matrix(pose) to rounding, for both cameras and random poses
+    (on the goal too, where alpha_bar is exactly 0)."""
     rng = np.random.default_rng(18)
     origin = np.zeros(2)
     for H in (H_PERSPECTIVE, H_AFFINE):
@@ -272,15 +280,25 @@ def test_step_measurement_is_the_general_path_bit_for_bit():
             [rng.uniform(-0.6, 0.6, 300), rng.uniform(-0.4, 0.4, 300),
              rng.uniform(-np.pi, np.pi, 300)]
         )
+        h, y_O_f = H.tolist(), tuple(y_O.tolist())
+        G_star_f, y_star_f = image_features(h, *target.tolist(), y_O_f)
+        assert np.allclose(G_star_f, G_star, rtol=0.0, atol=PIXEL_ROUNDING_TOL)
+        assert np.allclose(y_star_f, y_star, rtol=0.0, atol=ANGLE_ROUNDING_TOL)
         for pose in [*poses, target]:
             H_O = H @ pose_matrix(pose)
             G = apply_homography(H_O, origin)
             y = map_direction(H_O, origin, y_O)
             expected = image_state(G, G_star, y, y_star)
-            state, H_fast, G_fast, y_fast = measure_image_state(
-                H, *pose.tolist(), y_O, tuple(G_star.tolist()), tuple(y_star.tolist())
+            state, G_fast, y_fast = measure_image_state(
+                h, *pose.tolist(), y_O_f, G_star_f, y_star_f
             )
-            assert state == expected
-            assert np.array_equal(H_fast, H_O)
-            assert G_fast == tuple(G.tolist())
-            assert y_fast == tuple(y.tolist())
+            rho, alpha, phi, psi = state
+            assert abs(rho - expected.rho_bar) < PIXEL_ROUNDING_TOL
+            for got, want in ((alpha, expected.alpha_bar), (phi, expected.phi_bar),
+                              (psi, expected.psi_bar)):
+                assert abs(wrap_angle(got - want)) < ANGLE_ROUNDING_TOL
+                assert -math.pi < got <= math.pi
+            assert np.allclose(G_fast, G, rtol=0.0, atol=PIXEL_ROUNDING_TOL)
+            assert np.allclose(y_fast, y, rtol=0.0, atol=ANGLE_ROUNDING_TOL)
+        on_goal, _, _ = measure_image_state(h, *target.tolist(), y_O_f, G_star_f, y_star_f)
+        assert on_goal[0] == 0.0 and on_goal[1] == 0.0
