@@ -35,10 +35,20 @@ def convex_polygon(points, *, tol: float = CONTOUR_TOL) -> np.ndarray:
     (relative sine). Raises ContourError for fewer than 3 distinct points, zero area (all
     collinear), a reflex vertex (non-convex), a spike that doubles back on itself, or a
     self-intersecting outline whose turns are all left (e.g. a pentagram, total turn 4 pi).
+    A fresh array on every call; the validation itself is done once per contour and
+    tolerance (the selection checks the same footprint for every candidate direction).
     """
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ContourError(f"contour must be an (N, 2) array, got shape {pts.shape}")
+    return _convex_polygon(np.ascontiguousarray(pts).tobytes(), pts.shape, float(tol)).copy()
+
+
+@functools.lru_cache(maxsize=256)
+def _convex_polygon(data: bytes, shape: tuple, tol: float) -> np.ndarray:
+    """convex_polygon of the (N, 2) contour with these bytes, validated once (errors are
+    raised again on every call: they are not cached). Read-only, as it is shared."""
+    pts = np.frombuffer(data, dtype=float).reshape(shape)
     if not np.all(np.isfinite(pts)):
         raise ContourError("contour has non-finite coordinates")
     if len(pts) < 3:
@@ -80,6 +90,7 @@ def convex_polygon(points, *, tol: float = CONTOUR_TOL) -> np.ndarray:
         raise ContourError(
             f"contour is self-intersecting: it turns by {total_turn / (2 * math.pi):.3g} x 2 pi"
         )
+    pts.flags.writeable = False
     return pts
 
 

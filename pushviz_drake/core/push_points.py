@@ -12,6 +12,7 @@ input (image px or object-frame metres); nothing here depends on them.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -127,6 +128,23 @@ def pushing_points(contour, centre, y, *, mu: float, delta_gamma: float) -> Push
         raise ValueError(f"mu must be positive and finite, got {mu!r}")
     if not 0.0 <= delta_gamma < math.pi:
         raise ValueError(f"delta_gamma must be in [0, pi), got {delta_gamma!r}")
+    args = [np.ascontiguousarray(a, dtype=float) for a in (contour, centre, y)]
+    key = tuple(x for a in args for x in (a.tobytes(), a.shape))
+    return _pushing_points(*key, float(mu), float(delta_gamma))
+
+
+@functools.lru_cache(maxsize=256)
+def _pushing_points(
+    contour: bytes, contour_shape: tuple, centre: bytes, centre_shape: tuple, y: bytes,
+    y_shape: tuple, mu: float, delta_gamma: float,
+) -> PushPoints:
+    """:func:`pushing_points` of the arrays with these bytes, computed once: the selection
+    asks for the same footprint and face normals in every run of an object (a failure is
+    raised again on every call: it is not cached). The arrays are read-only, as shared."""
+    contour, centre, y = (
+        np.frombuffer(data, dtype=float).reshape(shape)
+        for data, shape in ((contour, contour_shape), (centre, centre_shape), (y, y_shape))
+    )
     poly = convex_polygon(contour)
     c = np.asarray(centre, dtype=float)
     x_axis, y_axis = motion_frame_axes(y)
@@ -163,6 +181,8 @@ def pushing_points(contour, centre, y, *, mu: float, delta_gamma: float) -> Push
 
     P_L, P_R = point(gamma_L), point(gamma_R)
     r_L, r_R = P_L - c, P_R - c
+    for a in (P_L, P_R, r_L, r_R):
+        a.flags.writeable = False
     return PushPoints(
         P_L=P_L,
         P_R=P_R,
