@@ -68,17 +68,10 @@ def control_law(
     most rho_t sin(alpha_t), rho_t and alpha_t their values on entering. (Blending (25) into
     this over the radius was tried: on the Fig. 12 run it left 3.3 deg.)
     """
-    return _law(state.rho_bar, state.alpha_bar, state.phi_bar, gains, terminal_radius)
-
-
-def _law(
-    rho: float, alpha: float, phi: float, gains: Gains, terminal_radius: float
-) -> tuple[float, float]:
-    """:func:`control_law` on the three floats of the image state."""
-    v = gains.k_rho * rho * math.cos(alpha)  # (24)
-    if rho < terminal_radius:
-        return v, -gains.k_phi * phi
-    omega = gains.k_phi * phi - gains.k_alpha * alpha  # (25)
+    v = gains.k_rho * state.rho_bar * math.cos(state.alpha_bar)  # (24)
+    if state.rho_bar < terminal_radius:
+        return v, -gains.k_phi * state.phi_bar
+    omega = gains.k_phi * state.phi_bar - gains.k_alpha * state.alpha_bar  # (25)
     return v, omega
 
 
@@ -134,11 +127,15 @@ def servo_command(
     terminal_radius: float = 0.0,
 ) -> ObjectCommand:
     """Control law (24)-(25), then forward-motion limits (43)-(44), then pusher saturation."""
-    return ObjectCommand(*servo_values(
-        state.rho_bar, state.alpha_bar, state.phi_bar, gains, r_left=r_left, r_right=r_right,
-        r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed,
-        terminal_radius=terminal_radius,
-    ))
+    v_raw, omega_raw = control_law(state, gains, terminal_radius=terminal_radius)
+    v, omega = forward_motion_limits(v_raw, omega_raw, r_left=r_left, r_right=r_right)
+    limited = (v != v_raw) or (omega != omega_raw)
+    v, omega, scale = saturate_speeds(
+        v, omega, r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed
+    )
+    return ObjectCommand(
+        v=v, omega=omega, v_raw=v_raw, omega_raw=omega_raw, limited=limited, scale=scale
+    )
 
 
 def servo_values(
@@ -155,11 +152,31 @@ def servo_values(
     terminal_radius: float = 0.0,
 ) -> tuple[float, float, float, float, bool, float]:
     """:func:`servo_command` on floats, for loops that keep the image state as floats: the
-    fields of its ObjectCommand as a tuple (v, omega, v_raw, omega_raw, limited, scale)."""
-    v_raw, omega_raw = _law(rho_bar, alpha_bar, phi_bar, gains, terminal_radius)
-    v, omega = forward_motion_limits(v_raw, omega_raw, r_left=r_left, r_right=r_right)
+    fields of its ObjectCommand as a tuple (v, omega, v_raw, omega_raw, limited, scale).
+
+    The arithmetic of :func:`control_law`, :func:`forward_motion_limits` and
+    :func:`saturate_speeds` in one body (a closed loop calls it every step; the tests hold it
+    to servo_command bit for bit), with their errors.
+    """
+    if r_left < 0.0 or r_right < 0.0:
+        raise ValueError("lever-arm lengths must be non-negative")
+    if not max_speed > 0.0:
+        raise ValueError("max_speed must be positive")
+    v_raw = gains.k_rho * rho_bar * math.cos(alpha_bar)  # (24)
+    if rho_bar < terminal_radius:
+        omega_raw = -gains.k_phi * phi_bar
+    else:
+        omega_raw = gains.k_phi * phi_bar - gains.k_alpha * alpha_bar  # (25)
+    v, omega = v_raw, omega_raw
+    if not v > 0.0:  # (43)-(44)
+        v = omega = 0.0
+    elif omega > 0.0 and r_left > 0.0:
+        omega = min(omega, v / r_left)
+    elif omega < 0.0 and r_right > 0.0:
+        omega = max(omega, -v / r_right)
     limited = (v != v_raw) or (omega != omega_raw)
-    v, omega, scale = saturate_speeds(
-        v, omega, r_left_x=r_left_x, r_right_x=r_right_x, max_speed=max_speed
-    )
-    return v, omega, v_raw, omega_raw, limited, scale
+    fastest = max(abs(v + r_left_x * omega), abs(v + r_right_x * omega))  # (62)-(63)
+    if fastest <= max_speed:
+        return v, omega, v_raw, omega_raw, limited, 1.0
+    scale = max_speed / fastest
+    return v * scale, omega * scale, v_raw, omega_raw, limited, scale

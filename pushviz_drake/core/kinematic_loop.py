@@ -121,7 +121,10 @@ def measure_image_state(
         alpha += _TWO_PI
     if phi <= -math.pi:
         phi += _TWO_PI
-    return (rho, alpha, phi, wrap_angle(phi - alpha)), (gx, gy), (yx, yy)
+    psi = phi - alpha
+    if not -math.pi < psi <= math.pi:  # wrap_angle's own test: inside, it returns psi
+        psi = wrap_angle(psi)
+    return (rho, alpha, phi, psi), (gx, gy), (yx, yy)
 
 
 def _image_point(h, x: float, y: float) -> tuple[float, float]:
@@ -218,7 +221,7 @@ def simulate_kinematic(
     n_steps = int(math.ceil(duration / dt - 1e-9))
     poses, states, vs, omegas, scales = [], [], [], [], []
     termination = "timeout"
-    limits = dict(r_left=r_left, r_right=r_right, r_left_x=r_left_x, r_right_x=r_right_x)
+    r_l, r_r, r_lx, r_rx = r_left, r_right, r_left_x, r_right_x  # lever arms (px)
     # The loop of simulate_unicycle (exact arcs), on floats: a command at k = 0 .. n_steps,
     # the last one not applied.
     for k in range(n_steps + 1):
@@ -230,14 +233,13 @@ def simulate_kinematic(
                 ix, iy = _image_point(h, x + c * px - s * py, y + s * px + c * py)
                 arms.append((ix - gx, iy - gy))
             (lx, ly), (rx, ry) = arms
-            limits = dict(  # the image x axis of the motion frame: y turned by -90 deg
-                r_left=math.hypot(lx, ly), r_right=math.hypot(rx, ry),
-                r_left_x=lx * yy - ly * yx, r_right_x=rx * yy - ry * yx,
-            )
+            r_l, r_r = math.hypot(lx, ly), math.hypot(rx, ry)
+            # components along the motion frame's image x axis: y turned by -90 deg
+            r_lx, r_rx = lx * yy - ly * yx, rx * yy - ry * yx
         rho, _, phi, _ = state
         v, omega, _, _, _, scale = servo_values(
-            rho, state[1], phi, gains, max_speed=max_speed, terminal_radius=terminal_radius,
-            **limits,
+            rho, state[1], phi, gains, r_left=r_l, r_right=r_r, r_left_x=r_lx, r_right_x=r_rx,
+            max_speed=max_speed, terminal_radius=terminal_radius,
         )
         poses.append((x, y, yaw))
         states.append(state)

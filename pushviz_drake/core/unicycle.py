@@ -82,4 +82,6 @@ def unicycle_arc(
     else:
         x += V * dt * math.cos(theta + 0.5 * d_theta)
         y += V * dt * math.sin(theta + 0.5 * d_theta)
-    return x, y, wrap_angle(yaw + d_theta)
+    yaw += d_theta
+    # wrap_angle's own test first: inside (-pi, pi] it returns float(yaw)
+    return x, y, (float(yaw) if -math.pi < yaw <= math.pi else wrap_angle(yaw))

@@ -187,10 +187,26 @@ def test_inside_the_terminal_radius_the_heading_is_steered_to_zero():
     alpha=st.floats(-math.pi, math.pi),
     phi=st.floats(-math.pi, math.pi),
     terminal=st.sampled_from([0.0, 5.0]),
+    r_left=st.sampled_from([0.0, 40.0, 120.0]),
+    r_right=st.sampled_from([0.0, 80.0]),
+    max_speed=st.sampled_from([10.0, 100.0, 1e4]),
 )
-def test_servo_values_are_servo_command_on_floats(rho, alpha, phi, terminal):
-    """The loops' float form gives the ObjectCommand's fields bit for bit."""
-    arms = dict(r_left=120.0, r_right=80.0, r_left_x=-70.0, r_right_x=60.0, max_speed=100.0)
+def test_servo_values_are_servo_command_on_floats(
+    rho, alpha, phi, terminal, r_left, r_right, max_speed
+):
+    """The loops' float form gives the ObjectCommand's fields bit for bit, saturated or not."""
+    arms = dict(r_left=r_left, r_right=r_right, r_left_x=-70.0, r_right_x=60.0,
+                max_speed=max_speed)
     cmd = servo_command(state(rho, alpha, phi), KHEPERA, terminal_radius=terminal, **arms)
     values = servo_values(rho, alpha, phi, KHEPERA, terminal_radius=terminal, **arms)
     assert values == (cmd.v, cmd.omega, cmd.v_raw, cmd.omega_raw, cmd.limited, cmd.scale)
+
+
+def test_servo_values_refuses_what_servo_command_refuses():
+    for bad in (dict(r_left=-1.0), dict(max_speed=0.0)):
+        arms = dict(r_left=1.0, r_right=1.0, r_left_x=-1.0, r_right_x=1.0, max_speed=1.0)
+        arms.update(bad)
+        with pytest.raises(ValueError):
+            servo_command(state(10.0, 0.1, 0.1), KHEPERA, **arms)
+        with pytest.raises(ValueError):
+            servo_values(10.0, 0.1, 0.1, KHEPERA, **arms)
