@@ -16,9 +16,15 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
 - the scene alone: render time of a 1280 x 960 frame (the object moved every frame), and the
   physics' speed (simulated / wall and / CPU seconds) of a straight two-robot push and of bodies
   at rest, without camera or controller;
+- side by side in one process each (``tools/bench_parts.py``): the rendered run against the
+  render cost alone (wall time over frames x one frame's render time), and the full projected
+  run against the plant alone replaying the wheel commands recorded in that run (the
+  controller side's overhead);
 - the machine gauge of ``tools/gauge.py`` (a bare box-on-table plant and a fixed NumPy
-  workload), and every full run's real-time factor over each gauge factor, so that runs on
-  two machines compare;
+  workload), measured before and after the rest, and every run's real-time factor and every
+  batch's throughput over each gauge factor (their mean), so that runs on two machines
+  compare; the load average at the start and at the end;
+- the previous BENCHMARKS.md's tables, kept beside the new ones under "The previous run".
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
   mode with 2 workers (10-15 minutes; ``--keep DIR`` keeps its results and summary figure).
 
@@ -41,7 +47,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from gauge import gauge, gauge_lines  # noqa: E402
+from bench_parts import in_child, previous_run, render_frames  # noqa: E402
+from bench_report import batch_lines, headline_lines, parts_lines  # noqa: E402
+from gauge import gauge, gauge_lines, mean_gauge  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "examples" / "khepera_fig12.yaml"
@@ -162,11 +170,15 @@ print(json.dumps(dict(sim=m["sim_time_s"], wall=statistics.median(walls), first=
 
 #: Runs of the Fig. 12 scenario per mode, in one process: a kinematic run takes tens of
 #: milliseconds, so its factor is the median of several (the first is also reported).
-RUN_REPEATS = {"rendered": 1, "projected": 1, "kinematic": 7}
+RUN_REPEATS = {"rendered": 1, "projected": 1, "kinematic": 21}
 
 
 def run_timing(mode: str) -> dict:
-    """Fig. 12 runs in a fresh process: simulated and (median) wall time, peak RSS."""
+    """Fig. 12 runs in a fresh process: simulated and (median) wall time, peak RSS. The
+    rendered run is the one of ``bench_parts.rendered_child`` (also its render cost)."""
+    if mode == "rendered":
+        data = in_child("rendered")
+        return dict(data, mode=mode, runs=1, first=data["wall"])
     out = subprocess.run(
         [sys.executable, "-c", _RUN_CHILD, str(SCENARIO), mode, str(RUN_REPEATS[mode])],
         check=True,
@@ -225,33 +237,6 @@ def batch_timing(
     }
 
 
-def render_timing(frames: int = 10) -> dict:
-    """Wall and CPU ms per rendered 1280 x 960 frame of the Fig. 12 scene, the object moved
-    before every frame (after one warm-up frame: texture upload, pipeline set-up)."""
-    from pydrake.systems.framework import DiagramBuilder
-
-    from pushviz_drake.scenario_io import load_scenario
-    from pushviz_drake.scene.builder import add_push_scene, set_initial_state, set_object_pose
-
-    scenario = load_scenario(SCENARIO)
-    scenario.camera.width, scenario.camera.height = 1280, 960
-    builder = DiagramBuilder()
-    scene = add_push_scene(builder, scenario, camera=True)
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant_context = scene.plant.GetMyMutableContextFromRoot(context)
-    set_initial_state(scene.plant, plant_context, scenario)
-    sensor_context = scene.camera.GetMyContextFromRoot(context)
-    port = scene.camera.color_image_output_port()
-    port.Eval(sensor_context)
-    start, cpu_start = time.perf_counter(), time.process_time()
-    for k in range(frames):
-        set_object_pose(scene.plant, plant_context, x=0.01 * (k + 1), y=0.0, yaw=0.02 * k)
-        port.Eval(sensor_context)
-    return dict(frames=frames, wall_ms=1e3 * (time.perf_counter() - start) / frames,
-                cpu_ms=1e3 * (time.process_time() - cpu_start) / frames)
-
-
 def physics_timing(case: str, duration: float) -> dict:
     """Simulated seconds per wall and per CPU second of the plant alone (no camera, no
     controller): ``push``, two robots driving into the default box at 0.1 m/s, or ``rest``."""
@@ -285,6 +270,17 @@ def physics_timing(case: str, duration: float) -> dict:
     return dict(case=case, sim=duration, per_wall=duration / wall, per_cpu=duration / cpu)
 
 
+def gauge_in_child() -> dict:
+    """:func:`gauge` in a fresh process (this one stays small for the children's memory)."""
+    out = subprocess.run([sys.executable, str(Path(__file__).with_name("gauge.py")), "--json"],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _load(averages) -> str:
+    return " / ".join(f"{a:.2f}" for a in averages)
+
+
 def _machine() -> str:
     cpu = platform.processor() or platform.machine()
     try:
@@ -300,8 +296,8 @@ def _machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, drake {version}"
 
 
-#: Parts ``--only`` can measure: the full runs by mode, and the gauge.
-PARTS = ("rendered", "projected", "kinematic", "gauge")
+#: Parts ``--only`` can measure: the full runs by mode, the gauge, the plant replay.
+PARTS = ("rendered", "projected", "kinematic", "gauge", "replay")
 
 
 def run_lines(runs: list[dict], machine: dict | None) -> list[str]:
@@ -326,7 +322,7 @@ def run_lines(runs: list[dict], machine: dict | None) -> list[str]:
 
 
 def partial_report(parts: set[str]) -> list[str]:
-    """``--only``: the gauge and the full runs of the modes named in ``parts``."""
+    """``--only``: the gauge, the full runs of the modes named in ``parts``, the replay."""
     runs = []
     for mode in ("rendered", "projected", "kinematic"):
         if mode in parts:
@@ -341,6 +337,12 @@ def partial_report(parts: set[str]) -> list[str]:
         lines += gauge_lines(machine) + [""]
     if runs:
         lines += run_lines(runs, machine) + [""]
+    if "replay" in parts:
+        print("the projected run against the plant replaying its commands ...", file=sys.stderr)
+        r = in_child("replay")
+        lines += [f"Projected run {r['full_wall']:.1f} s, the plant replaying its commands "
+                  f"{r['replay_wall']:.1f} s: ratio {r['ratio']:.2f} (the replay ends "
+                  f"{1e3 * r['final_diff_m']:.1f} mm from the run).", ""]
     return lines
 
 
@@ -369,13 +371,18 @@ def main(argv=None) -> int:
             out.write_text(text)
         return 0
 
-    # The full runs first: a child's peak-memory figure starts from this process's size at
-    # the fork (Linux keeps the high-water mark across exec), and it is small before the
-    # frame timings load pydrake and the rendered frames.
+    load_start = os.getloadavg()
+    # The gauge and the full runs first, in fresh processes: a child's peak-memory figure
+    # starts from this process's size at the fork (Linux keeps the high-water mark across
+    # exec), and it is small before the frame timings load pydrake and the rendered frames.
+    print("the machine gauge ...", file=sys.stderr)
+    gauges = [gauge_in_child()]
     runs = []
     for mode in ("rendered", "projected", "kinematic"):
         print(f"running the Fig. 12 scenario in {mode} mode ...", file=sys.stderr)
         runs.append(run_timing(mode))
+    print("the projected run against the plant replaying its commands ...", file=sys.stderr)
+    replay = in_child("replay")
     batches = []
     for mode in ("kinematic", "projected", "rendered"):
         for jobs in (1, 2):
@@ -391,16 +398,25 @@ def main(argv=None) -> int:
         print(f"timing features + control at {width} x {height} ...", file=sys.stderr)
         rows.append(frame_timings(width, height, args.frames))
     print("timing the scene alone: rendering and physics ...", file=sys.stderr)
-    render = render_timing()
+    render = render_frames(10)
     physics = [physics_timing("push", 3.0), physics_timing("rest", 2.0)]
-    print("the machine gauge ...", file=sys.stderr)
-    machine = gauge()
+    print("the machine gauge again ...", file=sys.stderr)
+    gauges.append(gauge())
+    machine = mean_gauge(gauges)
+    load_end = os.getloadavg()
+    rendered = next(r for r in runs if r["mode"] == "rendered")
+    by_mode = {r["mode"]: r for r in runs}
 
     lines = [
         "# Benchmarks",
         "",
-        f"Measured by `python tools/benchmark.py` on {time.strftime('%Y-%m-%d')}: {_machine()}.",
-        "Regenerate with the same command; compare numbers from one run only.",
+        f"Measured by `python tools/benchmark.py{' --suite200' if suite200 else ''}` on "
+        f"{time.strftime('%Y-%m-%d')}: {_machine()}. Load average (1, 5, 15 min) "
+        f"{_load(load_start)} at the start, {_load(load_end)} at the end (the machine is "
+        "shared: compare ratios measured in one run, and figures over the gauge between runs).",
+        "Regenerate with the same command.",
+        "",
+        *headline_lines(by_mode, rendered, replay, suite200, machine),
         "",
         "## Per frame: feature extraction + control (ms)",
         "",
@@ -436,43 +452,28 @@ def main(argv=None) -> int:
                      f"| {p['per_cpu']:.2f} |")
     lines += [
         "",
+        *parts_lines(rendered, replay),
+        "",
         "## Machine gauge (`tools/gauge.py`)",
         "",
-        "Fixed workloads independent of the project; a factor over a gauge factor compares "
-        "between machines.",
+        "Fixed workloads independent of the project, measured before and after the rest; the "
+        "figures below are divided by the mean of the two.",
         "",
-        *gauge_lines(machine),
+        *gauge_lines(gauges[0]),
+        *gauge_lines(gauges[1])[2:],
         "",
         "## Full runs (examples/khepera_fig12.yaml, each mode in a fresh process)",
         "",
         "Wall time from the scenario to the result (diagram build and metrics included); with "
         "several runs in one process, their median (the first run in brackets).",
         "",
-    ]
-    lines += run_lines(runs, machine)
-    lines += [
-        "",
-        "Targets: rendered runs faster than real time (factor > 1); projected >= 10x; "
-        "kinematic >= 1000x.",
+        *run_lines(runs, machine),
         "",
         "## Batches (`pushviz bench`, the paper-like suite's first scenarios)",
         "",
-        "| mode | workers | scenarios | simulated (s) | wall (s) | scenarios / min "
-        "| worker peak memory (MB) | parked |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for b in batches + ([suite200] if suite200 else []):
-        label = b["mode"] + (" (random 200 suite)" if b is suite200 else "")
-        lines.append(
-            f"| {label} | {b['jobs']} | {b['scenarios']} | {b['sim']:.0f} | {b['wall']:.1f} "
-            f"| {b['per_minute']:.1f} | {b['worker_peak_mb']:.0f} "
-            f"| {b['successes']}/{b['scenarios']} |"
-        )
-    lines += [
+        *batch_lines(batches, suite200, machine),
         "",
-        "Target: the 200-scenario projected Khepera suite in under 10 minutes with 2 workers"
-        + ("." if suite200 else " (row above only with `--suite200`)."),
-        "",
+        *previous_run(args.out),
     ]
     text = "\n".join(lines)
     print(text)

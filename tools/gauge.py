@@ -1,6 +1,6 @@
 """A machine gauge for tools/benchmark.py: two fixed workloads that do not depend on the project.
 
-    python tools/gauge.py
+    python tools/gauge.py [--json]
 
 Numbers from two machines differ by 3-5x on this project's kind of laptop; dividing a figure by
 the gauge measured in the same run gives one that travels. Both workloads use pydrake and NumPy
@@ -19,8 +19,10 @@ change), so the gauge stays the same workload when the project changes:
 
 from __future__ import annotations
 
+import json
 import math
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -126,6 +128,17 @@ def gauge() -> dict:
     return {"plant": plant_gauge(), "numpy": numpy_gauge()}
 
 
+def mean_gauge(gauges: list[dict]) -> dict:
+    """The mean of several :func:`gauge` results (each factor averaged), e.g. one measured
+    before and one after a benchmark: the gauge that benchmark's figures are divided by."""
+    out = {}
+    for part in ("plant", "numpy"):
+        rows = [g[part] for g in gauges]
+        out[part] = {key: statistics.fmean(r[key] for r in rows)
+                     for key in rows[0] if key != "checksum"}
+    return out
+
+
 def gauge_lines(g: dict) -> list[str]:
     """The gauge table of BENCHMARKS.md."""
     p, n = g["plant"], g["numpy"]
@@ -139,8 +152,10 @@ def gauge_lines(g: dict) -> list[str]:
     ]
 
 
-def main() -> int:
-    print("\n".join(gauge_lines(gauge())))
+def main(argv=None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    g = gauge()
+    print(json.dumps(g) if "--json" in args else "\n".join(gauge_lines(g)))
     return 0
 
 
