@@ -168,7 +168,7 @@ def replay_child() -> dict:
     scenario.mode = "projected"
     result = run_scenario(scenario)
     duration = result.sim_time
-    commands = _record_commands(scenario, duration)
+    commands, _ = _record_commands(scenario, duration)
     replay_wall, final = _replay(scenario, commands, duration)
     end = result.object_poses[-1]
     return dict(sim=duration, full_wall=result.wall_time, replay_wall=replay_wall,
