@@ -259,3 +259,26 @@ def test_random_convex_shapes_points_in_region(points, y_angle, mu, dg):
         assert betas, "pushing point is not on the boundary"
         assert any(abs(b) < pp.beta_max + 1e-12 for b in betas)  # (59)
         assert abs(((signed_angle(y, P - c)) % (2 * math.pi)) - gamma) < 1e-9
+
+
+def test_repeated_calls_give_fresh_polygons_and_shared_read_only_points():
+    """convex_polygon and pushing_points compute once per input: a repeated call returns the
+    same floats, convex_polygon a fresh writable array each time, pushing_points read-only
+    arrays (shared between the calls), and a bad input fails on every call."""
+    clockwise = BOX[::-1].copy()
+    first, second = convex_polygon(clockwise), convex_polygon(clockwise)
+    assert np.array_equal(first, second) and first is not second
+    first[0, 0] = 99.0  # the caller's own copy
+    assert np.array_equal(convex_polygon(clockwise), second)
+    a = pushing_points(BOX, np.zeros(2), np.array([0.0, 1.0]), mu=0.5, delta_gamma=0.1)
+    b = pushing_points(BOX.copy(), np.zeros(2), np.array([0.0, 1.0]), mu=0.5, delta_gamma=0.1)
+    assert np.array_equal(a.P_L, b.P_L) and a.gamma_R == b.gamma_R
+    with pytest.raises(ValueError):
+        a.P_L[0] = 0.0
+    reflex = np.array([[0.0, 0.0], [1.0, 0.0], [0.2, 0.2], [0.0, 1.0]])
+    for _ in range(2):
+        with pytest.raises(ContourError):
+            convex_polygon(reflex)
+        with pytest.raises(ContourError):
+            pushing_points(reflex, np.array([0.1, 0.1]), np.array([0.0, 1.0]), mu=0.5,
+                           delta_gamma=0.1)
