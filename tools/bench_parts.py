@@ -218,6 +218,8 @@ def previous_run(path: Path) -> list[str]:
     if lines and lines[0].startswith("# "):
         lines = lines[1:]
     body = ["#" + line if line.startswith("## ") else line for line in lines]
+    while body and not body[0].strip():
+        body = body[1:]
     return [PREVIOUS_HEADING, "", "The file this run replaced, as it was:", "", *body, ""]
 
 

@@ -277,6 +277,12 @@ def gauge_in_child() -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def _labelled(rows: list[str], label: str) -> list[str]:
+    """The gauge table's rows with ``label`` after each gauge's name."""
+    return [r.replace("| plant |", f"| plant, {label} |", 1)
+            .replace("| numpy |", f"| numpy, {label} |", 1) for r in rows]
+
+
 def _load(averages) -> str:
     return " / ".join(f"{a:.2f}" for a in averages)
 
@@ -459,8 +465,8 @@ def main(argv=None) -> int:
         "Fixed workloads independent of the project, measured before and after the rest; the "
         "figures below are divided by the mean of the two.",
         "",
-        *gauge_lines(gauges[0]),
-        *gauge_lines(gauges[1])[2:],
+        *_labelled(gauge_lines(gauges[0]), "before"),
+        *_labelled(gauge_lines(gauges[1]), "after")[2:],
         "",
         "## Full runs (examples/khepera_fig12.yaml, each mode in a fresh process)",
         "",
