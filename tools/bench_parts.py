@@ -1,12 +1,13 @@
 """Measurements of tools/benchmark.py that compare a run with its parts, each side by side in
 one fresh process:
 
-- :func:`replay_timing`: the full projected Fig. 12 run (``run_scenario``) against the plant
+- :func:`replay_child`: the full projected Fig. 12 run (``run_scenario``) against the plant
   alone (table, object, robots and their drive servos; no camera, no controller) replaying the
   wheel-speed commands the controller sent in that run, recorded at every plant step. Their
   wall-time ratio is the controller side's overhead (feature source, selection, servo,
-  adapter, loggers) over the physics;
-- :func:`rendered_timing`: the rendered Fig. 12 run against the render cost alone (frames of
+  adapter, loggers) over the physics. The replay is not exact: its object ends a few
+  millimetres from the run's (reported), for a reason not found yet;
+- :func:`rendered_child`: the rendered Fig. 12 run against the render cost alone (frames of
   the same scene at the camera's resolution, measured before and after the run): the run's
   wall time over (frames x one frame's render time) is what the run costs beyond rendering.
 
