@@ -136,3 +136,47 @@ def servo_command(
     return ObjectCommand(
         v=v, omega=omega, v_raw=v_raw, omega_raw=omega_raw, limited=limited, scale=scale
     )
+
+
+def servo_values(
+    rho_bar: float,
+    alpha_bar: float,
+    phi_bar: float,
+    gains: Gains,
+    *,
+    r_left: float,
+    r_right: float,
+    r_left_x: float,
+    r_right_x: float,
+    max_speed: float,
+    terminal_radius: float = 0.0,
+) -> tuple[float, float, float, float, bool, float]:
+    """:func:`servo_command` on floats, for loops that keep the image state as floats: the
+    fields of its ObjectCommand as a tuple (v, omega, v_raw, omega_raw, limited, scale).
+
+    The arithmetic of :func:`control_law`, :func:`forward_motion_limits` and
+    :func:`saturate_speeds` in one body (a closed loop calls it every step; the tests hold it
+    to servo_command bit for bit), with their errors.
+    """
+    if r_left < 0.0 or r_right < 0.0:
+        raise ValueError("lever-arm lengths must be non-negative")
+    if not max_speed > 0.0:
+        raise ValueError("max_speed must be positive")
+    v_raw = gains.k_rho * rho_bar * math.cos(alpha_bar)  # (24)
+    if rho_bar < terminal_radius:
+        omega_raw = -gains.k_phi * phi_bar
+    else:
+        omega_raw = gains.k_phi * phi_bar - gains.k_alpha * alpha_bar  # (25)
+    v, omega = v_raw, omega_raw
+    if not v > 0.0:  # (43)-(44)
+        v = omega = 0.0
+    elif omega > 0.0 and r_left > 0.0:
+        omega = min(omega, v / r_left)
+    elif omega < 0.0 and r_right > 0.0:
+        omega = max(omega, -v / r_right)
+    limited = (v != v_raw) or (omega != omega_raw)
+    fastest = max(abs(v + r_left_x * omega), abs(v + r_right_x * omega))  # (62)-(63)
+    if fastest <= max_speed:
+        return v, omega, v_raw, omega_raw, limited, 1.0
+    scale = max_speed / fastest
+    return v * scale, omega * scale, v_raw, omega_raw, limited, scale
