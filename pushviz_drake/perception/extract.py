@@ -37,10 +37,15 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from pushviz_drake.core.angles import pixel_to_image
-from pushviz_drake.core.homography import apply_homography, map_direction
+from pushviz_drake.core.homography import apply_homography
 from pushviz_drake.core.polygon import signed_area
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
+from pushviz_drake.perception.homography_fit import (
+    fit_homographies,
+    fit_homography,
+    keeps_orientation,
+    squared_distances,
+)
 from pushviz_drake.perception.markers import ARUCO_DICTIONARY, MarkerLayout
 
 #: cv2.aruco corner refinement methods by name ("edges" adds :func:`refine_marker_edges` to
@@ -276,13 +281,18 @@ def _to_grey(image: np.ndarray) -> np.ndarray:
     raise ValueError(f"expected an (H, W), (H, W, 3) or (H, W, 4) image, got {image.shape}")
 
 
-def _marker_area(quad_img: np.ndarray) -> float:
-    """Image area (px^2) of a marker's image-frame corners; negative when mirrored.
+def _marker_areas(quads_img: np.ndarray) -> np.ndarray:
+    """Image areas (px^2) of the (M, 4, 2) markers' image-frame corners; negative when
+    mirrored (the shoelace formula of ``core.polygon.signed_area`` for all quads at once).
 
     OpenCV's corner order runs clockwise in the marker's own y-up frame, so a marker seen
     from above is clockwise in the y-up image frame too.
     """
-    return -signed_area(quad_img)
+    x, y = quads_img[..., 0], quads_img[..., 1]
+    following = [1, 2, 3, 0]
+    return -0.5 * (
+        np.add.reduce(x * y[:, following], axis=1) - np.add.reduce(x[:, following] * y, axis=1)
+    )
 
 
 _DEFAULT_DETECTOR: MarkerDetector | None = None
@@ -303,118 +313,8 @@ def detect_markers(
     return detector.detect(rgb)
 
 
-def _normalising_transform(points: np.ndarray) -> np.ndarray:
-    """Hartley's similarity: centroid to the origin, RMS distance from it sqrt(2)."""
-    # np.add.reduce(x) / n is what np.mean computes, without its per-call overhead.
-    n = len(points)
-    mean = np.add.reduce(points, axis=0) / n
-    scale = np.sqrt(np.add.reduce(np.add.reduce((points - mean) ** 2, axis=1)) / n)
-    k = np.sqrt(2.0) / scale if scale > 0 else 1.0
-    return np.array([[k, 0.0, -k * mean[0]], [0.0, k, -k * mean[1]], [0.0, 0.0, 1.0]])
-
-
-def _fit_homography(
-    body: np.ndarray, image: np.ndarray, *, iterations: int = 10
-) -> np.ndarray | None:
-    """Least-squares homography body (m) -> image (px) over all point pairs, or None.
-
-    Normalised DLT (Hartley), then, with more than 4 pairs, Levenberg-Marquardt on the
-    image-space reprojection error (the maximum-likelihood fit for i.i.d. Gaussian corner
-    noise). Plain float64 NumPy: on exact correspondences the result is exact to ~1e-9 px
-    (``cv2.findHomography`` stops at ~1e-5 px).
-    """
-    T_b = _normalising_transform(body)
-    T_i = _normalising_transform(image)
-    b = apply_homography(T_b, body)
-    q = apply_homography(T_i, image)
-    n = len(b)
-    A = np.zeros((2 * n, 9))
-    A[0::2, 0:2] = b
-    A[0::2, 2] = 1.0
-    A[0::2, 6:8] = -q[:, :1] * b
-    A[0::2, 8] = -q[:, 0]
-    A[1::2, 3:5] = b
-    A[1::2, 5] = 1.0
-    A[1::2, 6:8] = -q[:, 1:] * b
-    A[1::2, 8] = -q[:, 1]
-    try:
-        _, singular, vt = np.linalg.svd(A)
-    except np.linalg.LinAlgError:
-        return None
-    if singular.size >= 8 and singular[7] < 1e-12 * singular[0]:
-        return None  # degenerate configuration (e.g. collinear points)
-    Hn = vt[-1].reshape(3, 3)
-    if abs(Hn[2, 2]) < 1e-12:
-        return None
-    Hn = Hn / Hn[2, 2]
-    if n > 4:
-        Hn = _refine(Hn, b, q, iterations)
-    H = np.linalg.solve(T_i, Hn @ T_b)
-    if not np.all(np.isfinite(H)) or abs(H[2, 2]) < 1e-300:
-        return None
-    return H / H[2, 2]
-
-
-def _refine(H: np.ndarray, b: np.ndarray, q: np.ndarray, iterations: int) -> np.ndarray:
-    """Levenberg-Marquardt on H's 8 free entries (H[2, 2] = 1) minimising |H(b) - q|^2."""
-    h = H.reshape(-1)[:8].copy()
-
-    def residual_and_jacobian(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        x, y = b[:, 0], b[:, 1]
-        w = h[6] * x + h[7] * y + 1.0
-        u = (h[0] * x + h[1] * y + h[2]) / w
-        v = (h[3] * x + h[4] * y + h[5]) / w
-        J = np.zeros((2 * len(b), 8))
-        J[0::2, 0:3] = np.column_stack([x, y, np.ones_like(x)]) / w[:, None]
-        J[1::2, 3:6] = J[0::2, 0:3]
-        J[0::2, 6:8] = -(u / w)[:, None] * b
-        J[1::2, 6:8] = -(v / w)[:, None] * b
-        r = np.empty(2 * len(b))
-        r[0::2] = u - q[:, 0]
-        r[1::2] = v - q[:, 1]
-        return r, J
-
-    r, J = residual_and_jacobian(h)
-    cost = r @ r
-    damping = 1e-3
-    for _ in range(iterations):
-        if cost <= 1e-24 * len(r):  # exact correspondences: nothing left to refine
-            break
-        g = J.T @ r
-        N = J.T @ J
-        step = np.linalg.solve(N + damping * np.diag(np.diag(N) + 1e-12), -g)
-        if np.linalg.norm(step) <= 1e-12 * (1.0 + np.linalg.norm(h)):
-            break
-        r_new, J_new = residual_and_jacobian(h + step)
-        cost_new = r_new @ r_new
-        if cost_new < cost:
-            h, r, J = h + step, r_new, J_new
-            converged = cost - cost_new <= 1e-10 * cost
-            cost = cost_new
-            damping *= 0.1
-            if converged:
-                break
-        else:
-            damping *= 10.0
-    return np.append(h, 1.0).reshape(3, 3)
-
-
-def _keeps_orientation(H: np.ndarray, points: np.ndarray) -> bool:
-    """True when ``H`` is orientation-preserving on all ``points`` and none cross the horizon."""
-    w = np.hstack([points, np.ones((len(points), 1))]) @ H[2]
-    if not (np.all(w > 0) or np.all(w < 0)):
-        return False
-    # The Jacobian determinant of the mapped point is det(H) / w^3.
-    return bool(np.all(np.linalg.det(H) / w**3 > 0))
-
-
-def _squared_distances(H: np.ndarray, body: np.ndarray, image: np.ndarray) -> np.ndarray:
-    """Squared distance (px^2) between ``H(body)`` and ``image``, point by point."""
-    return np.add.reduce((apply_homography(H, body) - image) ** 2, axis=1)
-
-
 def _rms(squared: np.ndarray) -> float:
-    """RMS of distances from their squares (:func:`_squared_distances`)."""
+    """RMS of distances from their squares (:func:`squared_distances`)."""
     return float(np.sqrt(np.add.reduce(squared) / len(squared)))  # np.mean's arithmetic
 
 
@@ -428,23 +328,31 @@ def _layout_corners(layout: MarkerLayout) -> dict[int, np.ndarray]:
 
 
 def _pusher_features(
-    corners_img: np.ndarray | None, layout: MarkerLayout, config: ExtractionConfig
-) -> PusherFeatures:
-    """Features of one pusher from its marker's image-frame corners (or invalid)."""
-    if corners_img is None:
-        return PusherFeatures()
-    body = _layout_corners(layout)[layout.markers[0].marker_id]
-    if _marker_area(corners_img) < config.min_marker_area_px2:  # also rejects mirrored quads
-        return PusherFeatures()
-    H = _fit_homography(body, corners_img)
-    if H is None or not _keeps_orientation(H, body):
-        return PusherFeatures()
-    centre = np.zeros(2)
-    return PusherFeatures(
-        valid=True,
-        position=apply_homography(H, centre),
-        heading=map_direction(H, centre, np.array([1.0, 0.0])),
-    )
+    quads: list[np.ndarray | None], layouts: Sequence[MarkerLayout]
+) -> tuple[PusherFeatures, ...]:
+    """Features of each pusher from its marker's image-frame corners (None: not seen, or
+    too small), the homographies of all pushers fitted together."""
+    seen = [k for k, quad in enumerate(quads) if quad is not None]
+    features = [PusherFeatures() for _ in quads]
+    if not seen:
+        return tuple(features)
+    body = np.array([_layout_corners(layouts[k])[layouts[k].markers[0].marker_id] for k in seen])
+    fits = fit_homographies(body, np.array([quads[k] for k in seen]))
+    fitted = [j for j, H in enumerate(fits) if H is not None]
+    if not fitted:
+        return tuple(features)
+    H = np.array([fits[j] for j in fitted])
+    keeps = keeps_orientation(H, body[fitted])
+    # The marker centre (the body origin) and the forward axis (body +x) mapped through H:
+    # apply_homography and map_direction at the origin, for all pushers at once.
+    den = H[:, 2, 2:3]
+    position = H[:, :2, 2] / den
+    forward = (H[:, :2, 0] * den - H[:, :2, 2] * H[:, 2, 0:1]) / den**2
+    heading = forward / np.sqrt(np.add.reduce(forward**2, axis=1))[:, None]
+    for j, k in enumerate(seen[i] for i in fitted):
+        if keeps[j]:
+            features[k] = PusherFeatures(valid=True, position=position[j], heading=heading[j])
+    return tuple(features)
 
 
 def features_from_corners(
@@ -472,38 +380,48 @@ def features_from_corners(
         when no fit was possible). Pusher features are independent of the object's validity.
         Never raises on the content of ``corners_px``.
     """
-    corners_img, kept_px = {}, {}
+    kept_px = {}
     for marker_id, quad in corners_px.items():
         quad = np.asarray(quad, dtype=float).reshape(-1, 2)
-        if quad.shape != (4, 2) or not np.all(np.isfinite(quad)):
-            continue
-        corners_img[int(marker_id)] = pixel_to_image(quad)
-        kept_px[int(marker_id)] = quad
+        if quad.shape == (4, 2):
+            kept_px[int(marker_id)] = quad
+    if kept_px:
+        stacked = np.array(list(kept_px.values()))
+        finite = np.isfinite(stacked).all(axis=(1, 2))
+        if not finite.all():
+            kept_px = {i: q for (i, q), ok in zip(kept_px.items(), finite, strict=True) if ok}
+            stacked = stacked[finite]
+        # pixel_to_image for all quads at once: (x, y) = (u, -v).
+        stacked_img = stacked * np.array([1.0, -1.0])
+        corners_img = dict(zip(kept_px, stacked_img, strict=True))
+        # Large enough to use; the area check also rejects mirrored quads.
+        large = {
+            i for i, area in zip(kept_px, _marker_areas(stacked_img), strict=True)
+            if area >= config.min_marker_area_px2
+        }
+    else:
+        corners_img, large = {}, set()
 
     # One entry per layout; without layouts, ImageFeatures' default (two invalid pushers).
-    pushers = (
-        tuple(
-            _pusher_features(corners_img.get(layout.markers[0].marker_id), layout, config)
+    pushers = _pusher_features(
+        [
+            corners_img[i] if (i := layout.markers[0].marker_id) in large else None
             for layout in pusher_layouts
-        )
-        or ImageFeatures().pushers
-    )
+        ],
+        pusher_layouts,
+    ) or ImageFeatures().pushers
 
     body_by_id = _layout_corners(object_layout)
-    used = [
-        i
-        for i in body_by_id
-        if i in corners_img and _marker_area(corners_img[i]) >= config.min_marker_area_px2
-    ]
+    used = [i for i in body_by_id if i in large]
     footprint = np.asarray(footprint, dtype=float)
     error = float("nan")
     while len(used) >= max(1, config.min_object_markers):
         body = np.vstack([body_by_id[i] for i in used])
         image = np.vstack([corners_img[i] for i in used])
-        H = _fit_homography(body, image)
+        H = fit_homography(body, image)
         if H is None:
             break
-        squared = _squared_distances(H, body, image)
+        squared = squared_distances(H, body, image)
         error = _rms(squared)
         # Per marker: its four rows (each row of the mapping is computed on its own).
         per_marker = [_rms(squared[4 * k : 4 * k + 4]) for k in range(len(used))]
@@ -515,7 +433,7 @@ def features_from_corners(
             continue
         if error > config.max_reprojection_error_px:
             break
-        if not _keeps_orientation(H, np.vstack([footprint, body])):
+        if not keeps_orientation(H[None], np.vstack([footprint, body])[None])[0]:
             break
         return ImageFeatures(
             valid=True,
