@@ -15,7 +15,7 @@ camera or outside the image rectangle is dropped, as the detector would miss it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -24,6 +24,38 @@ from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.perception.extract import DEFAULT_CONFIG, ExtractionConfig, features_from_corners
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.perception.markers import MarkerLayout
+
+
+class SharedCorners(Mapping):
+    """A read-only marker id -> (4, 2) pixel corners mapping that Drake's copies share.
+
+    Drake copies a Python abstract value (``copy.deepcopy``) whenever it stores or hands one
+    on; the projected camera's corners are made once per frame and never modified (the
+    arrays are read-only), so a copy can be the mapping itself, as for
+    :class:`~pushviz_drake.core.values.SharedValue`.
+    """
+
+    __slots__ = ("_corners",)
+
+    def __init__(self, corners: Mapping[int, np.ndarray]):
+        self._corners = dict(corners)
+        for quad in self._corners.values():
+            quad.setflags(write=False)
+
+    def __getitem__(self, marker_id: int) -> np.ndarray:
+        return self._corners[marker_id]
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._corners)
+
+    def __len__(self) -> int:
+        return len(self._corners)
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 def body_pose_matrix(pose) -> np.ndarray:
@@ -58,16 +90,21 @@ def _layout_points(layout: MarkerLayout, height: float) -> tuple[tuple[int, ...]
     return tuple(by_id), p_B
 
 
-def _project_layout(
-    camera: PinholeCamera, X_WB: np.ndarray, height: float, layout: MarkerLayout
+def _project_bodies(
+    camera: PinholeCamera, bodies: Sequence[tuple[np.ndarray, float, MarkerLayout]]
 ) -> dict[int, np.ndarray]:
-    """Visible markers of one body: id -> (4, 2) pixel corners.
+    """Visible markers of the ``(X_WB, height, layout)`` bodies: id -> (4, 2) pixel corners.
 
-    All the body's corners go through one transform and one projection: each row of a
-    matrix product is computed on its own, so the pixels equal marker-by-marker projection.
+    Each body's corners go through one transform, then all bodies' corners through one
+    projection: each row of a matrix product and each element of the projection is computed
+    on its own, so the pixels equal marker-by-marker projection.
     """
-    ids, p_B = _layout_points(layout, float(height))
-    uv = camera.project((p_B @ X_WB.T)[:, :3])
+    ids, points_W = [], []
+    for X_WB, height, layout in bodies:
+        body_ids, p_B = _layout_points(layout, float(height))
+        ids += body_ids
+        points_W.append((p_B @ X_WB.T)[:, :3])
+    uv = camera.project(np.vstack(points_W))
     visible = camera.pixels_in_view(uv).reshape(-1, 4).all(axis=1)
     return {i: uv[4 * k : 4 * k + 4].copy() for k, i in enumerate(ids) if visible[k]}
 
@@ -98,10 +135,12 @@ def project_corners(
     """
     if len(pusher_poses) != len(pusher_layouts):
         raise ValueError("give one pusher pose per pusher layout")
-    corners = _project_layout(camera, body_pose_matrix(object_pose_W), object_height, object_layout)
-    for pose, layout in zip(pusher_poses, pusher_layouts, strict=True):
-        corners.update(_project_layout(camera, body_pose_matrix(pose), pusher_height, layout))
-    return corners
+    bodies = [(body_pose_matrix(object_pose_W), object_height, object_layout)]
+    bodies += [
+        (body_pose_matrix(pose), pusher_height, layout)
+        for pose, layout in zip(pusher_poses, pusher_layouts, strict=True)
+    ]
+    return _project_bodies(camera, bodies)
 
 
 def projected_features(

@@ -8,7 +8,7 @@ from pydrake.systems.framework import LeafSystem
 
 from pushviz_drake.core.camera_model import PinholeCamera
 from pushviz_drake.perception.markers import MarkerLayout
-from pushviz_drake.perception.projected import project_corners
+from pushviz_drake.perception.projected import SharedCorners, project_corners
 
 
 class ProjectedMarkerCamera(LeafSystem):
@@ -26,7 +26,8 @@ class ProjectedMarkerCamera(LeafSystem):
       for the camera and sits on the station's side of the uncalibrated boundary).
     - ``marker_corners``: marker id -> (4, 2) pixel corners (u, v) of every visible marker,
       the exact pinhole projection (``project_corners``), refreshed once per frame (a
-      zero-order hold at the camera rate, as the rendered camera's frames).
+      zero-order hold at the camera rate, as the rendered camera's frames), as a read-only
+      ``SharedCorners`` mapping.
     """
 
     def __init__(
@@ -70,4 +71,4 @@ class ProjectedMarkerCamera(LeafSystem):
             pusher_height=self._pusher_height,
             pusher_layouts=self._pusher_layouts,
         )
-        state.get_mutable_abstract_state(int(self._state)).set_value(corners)
+        state.get_mutable_abstract_state(int(self._state)).set_value(SharedCorners(corners))
