@@ -300,10 +300,12 @@ class Scenario:
     #: Simulated time limit (s).
     duration: float = 120.0
     #: The MultibodyPlant's settings, Drake's own config struct (as in ``hardware_sim``): time
-    #: step (s, at most 0.01), contact model and discrete approximation (see
-    #: :mod:`pushviz_drake.scene.contact` for why these defaults).
+    #: step (s, at most 0.01), contact model and discrete approximation, output ports computed
+    #: when read rather than sampled at every step (see :mod:`pushviz_drake.scene.contact` for
+    #: why these defaults).
     plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
         time_step=0.01,
+        use_sampled_output_ports=False,
         contact_model="hydroelastic_with_fallback",
         discrete_contact_approximation="lagged",
         contact_surface_representation="polygon",

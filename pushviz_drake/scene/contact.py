@@ -21,7 +21,12 @@ Parameters (see :data:`OBJECT_HYDROELASTIC_MODULUS` and friends):
   resolved by several elements, which gives a smooth contact force and normal as the pusher
   rolls along a face. Resting on the table the box sinks ~2 um. Stiffer values change nothing
   visible at these forces but make the patch (and so the contact torque) noisier.
-- Rigid pushers, surface mesh resolution hint 8 mm. Compliant pushers (same modulus) were
+- Rigid pushers, surface mesh resolution hint 8 mm. A 16 mm hint (a 26-sided prism for the
+  Khepera's 13 cm cylinder) was measured as a speed lever and not taken: on the Fig. 12
+  projected run its CPU saving was within the machine's noise (0.84x open loop, 0.94-1.06x
+  closed loop), and it moved the final poses of the paper-like 20's unparked runs further
+  from the fine reference (up to 8.2 mm, against 4.7 mm at 8 mm; docs/convergence.md).
+  Compliant pushers (same modulus) were
   tried first: compliant-compliant patches cost a tet-tet intersection per step, and on the
   Fig. 12 closed loop (projected mode) the run took 6.7 s against 5.0 s with rigid pushers,
   ending at the same pose (4.887 mm against 4.889 mm from the target). A Khepera's shell and
@@ -55,6 +60,13 @@ the same pose (0.5 cm, 0.007 deg from the target), 3.9x and 1.9x real time (proj
 10 ms steps end the Fig. 12 and Fig. 13 closed loops at the same pose as 5 ms (0.49 cm;
 0.007 and 0.005 deg; convergence at 48.7 s in both) 1.75x faster, and every closed-loop
 test start parks with them. Quasi-static pushing at <= 10 cm/s needs no finer step.
+
+Output ports: ``use_sampled_output_ports: false``. Sampled ports make the plant an
+unrestricted-update system that stores its outputs (contact results included) at every step;
+computed on demand, the step is a plain discrete update and only what a system reads is
+computed (the camera's body poses once a frame; the dual arm's contact probe reads the
+contact results of the step it is logged at, which the step itself computed). On the Fig. 12
+projected run: 0.87x the CPU, the final pose 2 um from the sampled run's.
 """
 
 from __future__ import annotations
@@ -63,7 +75,8 @@ from dataclasses import dataclass
 
 #: Hydroelastic modulus (Pa) of the pushed object.
 OBJECT_HYDROELASTIC_MODULUS = 1.0e6
-#: Resolution hint (m) of the pushers' rigid cylinder surface meshes.
+#: Resolution hint (m) of the pushers' rigid cylinder surface meshes (see the module notes;
+#: ``tools/convergence.py`` runs its fine reference at 4 mm).
 PUSHER_RESOLUTION_HINT = 0.008
 #: Hunt-Crossley dissipation (s/m) of the compliant bodies.
 HUNT_CROSSLEY_DISSIPATION = 5.0
