@@ -2,7 +2,7 @@
 fine reference, on the paper's four experiments and the paper-like 20.
 
     python tools/convergence.py [--out DIR] [--jobs 2] [--candidate NAME:STEP:HINT:SAMPLED]
-                                [--markdown FILE] [--fresh]
+                                [--markdown FILE] [--fresh] [--only NAME ...]
 
 Every scenario of ``examples/suites/paper.yaml`` and ``examples/suites/khepera_paper_like_20.yaml``
 runs in projected mode (the whole closed loop: controller, adapter and plant) once with each
@@ -21,9 +21,10 @@ acceptance: every scenario within ``POSITION_TOLERANCE_MM`` and ``YAW_TOLERANCE_
 reference and the same scenarios successful. Exit status 0 when every compared setting
 passes, 1 otherwise.
 
-Each run leaves ``DIR/SETTING/NAME.json`` (final pose, success, timings); a rerun with the same
-folder reuses a record whose scenario and setting are unchanged (``--fresh`` reruns all), and
-says so when the package's source has changed since the record was made.
+Each run leaves ``DIR/SETTING/NAME.json`` (final pose, success, timings; ``DIR`` is
+``pushviz-out/convergence`` by default); a rerun with the same folder reuses a record whose
+scenario and setting are unchanged (``--fresh`` reruns all), and counts the reused records
+that another version of the package's source made.
 """
 
 from __future__ import annotations
@@ -231,8 +232,8 @@ def table(scenarios, settings, records) -> tuple[list[str], dict]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "convergence_runs",
-                        help="folder for the per-run records (default: ./convergence_runs)")
+    parser.add_argument("--out", type=Path, default=Path("pushviz-out/convergence"),
+                        help="folder for the per-run records (default: pushviz-out/convergence)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--candidate", type=parse_candidate, action="append", default=[],
                         help="another setting to compare, NAME:STEP:HINT:SAMPLED")
