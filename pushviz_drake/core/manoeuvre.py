@@ -26,11 +26,13 @@ import numpy as np
 from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import (
+    Leg,
     NoPlanError,
     Plan,
     PlanSettings,
     PushAxis,
     goal_homography,
+    make_checker,
     plan_manoeuvre,
     plane_polygon,
     push_axes,
@@ -87,25 +89,45 @@ class PlannerContext:
     radius_of: Callable[[np.ndarray], float]
     plan_settings: PlanSettings
     follow_settings: FollowSettings
+    #: ``paper_path(H_now, H_target, selection)``: the object's poses (N, 3) in the plan frame
+    #: along the paper's single leg as the law would drive it (the unicycle (7) seen through
+    #: ``H_now``: a prediction from the images alone), None when it would not converge.
+    paper_path: Callable | None = None
 
     def axes(self) -> tuple[PushAxis, ...]:
         return push_axes(self.footprint, self.radius_of)
 
 
 def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
-              paper_direction: np.ndarray | None) -> tuple[Plan, bool]:
-    """A plan from the image now to the target image, and whether it is the paper's single leg
-    (one forward leg along ``paper_direction``, the paper selection's face). Raises
-    NoPlanError."""
+              paper=None) -> tuple[Plan, bool]:
+    """A plan from the image now to the target image, and whether it is the paper's single leg:
+    when the law would take the object to the target on the paper selection ``paper`` alone
+    (``context.paper_path``) and the object stays inside the workspace all the way, that is
+    the plan. Raises NoPlanError."""
     goal = rigid_pose(H_now, H_target)
     workspace = plane_polygon(H_now, context.workspace_px)
-    plan = plan_manoeuvre(goal, context.footprint, workspace, context.axes(),
-                          context.plan_settings)
-    paper = (
-        paper_direction is not None and plan.direct and len(plan.legs) == 1
-        and float(plan.legs[0].direction(plan.axes) @ paper_direction) > 0.999
-    )
-    return plan, paper
+    axes = context.axes()
+    if paper is not None and context.paper_path is not None:
+        single = paper_leg(context, H_now, H_target, paper, goal, workspace, axes)
+        if single is not None:
+            return single, True
+    return plan_manoeuvre(goal, context.footprint, workspace, axes,
+                          context.plan_settings), False
+
+
+def paper_leg(context, H_now, H_target, paper, goal, workspace, axes) -> Plan | None:
+    """The paper's single leg as a one-leg plan, when its predicted path fits (the object
+    alone: the pushers stay behind it)."""
+    poses = context.paper_path(H_now, H_target, paper)
+    if poses is None:
+        return None
+    checker = make_checker(context.footprint, workspace, 0.0, np.zeros(3), goal)
+    if np.max(checker.violations(poses)) > 1e-9:
+        return None
+    index = int(np.argmax([abs(float(a.y @ paper.y_O)) for a in axes]))
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
+    leg = Leg(axis=index, forward=float(axes[index].y @ paper.y_O) > 0, poses=poses, arc=arc)
+    return Plan(legs=(leg,), axes=tuple(axes), goal=goal, direct=True, planning_time=0.0)
 
 
 def leg_record(state: Manoeuvre, H_target: np.ndarray, time_s: float) -> LegRecord:
@@ -124,13 +146,13 @@ def leg_record(state: Manoeuvre, H_target: np.ndarray, time_s: float) -> LegReco
 
 
 def replan(context: PlannerContext, state: Manoeuvre, H_now, H_target, time_s: float,
-           *, paper_direction=None, counted: bool = True) -> Manoeuvre:
+           *, paper=None, counted: bool = True) -> Manoeuvre:
     """``state`` with a new plan from the image now (its first leg recorded), or with
     ``infeasible`` set when there is none."""
     t0 = time.perf_counter()
     replans = state.replans + (1 if counted else 0)
     try:
-        plan, paper = make_plan(context, H_now, H_target, paper_direction)
+        plan, single = make_plan(context, H_now, H_target, paper)
     except NoPlanError as e:
         return dataclasses.replace(
             state, plan=None, H_plan=None, replans=replans, infeasible=str(e),
@@ -138,7 +160,7 @@ def replan(context: PlannerContext, state: Manoeuvre, H_now, H_target, time_s: f
         )
     new = dataclasses.replace(
         state, plan=plan, H_plan=np.asarray(H_now, dtype=float).copy(), progress=Progress(),
-        paper_leg=paper, replans=replans, infeasible="",
+        paper_leg=single, replans=replans, infeasible="",
         planning_time=state.planning_time + time.perf_counter() - t0,
     )
     return dataclasses.replace(new, legs=state.legs + (leg_record(new, H_target, time_s),))
@@ -208,7 +230,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     single leg from where the object is."""
     if m is None:
         paper = select(H, H_t, None)
-        m = replan(context, Manoeuvre(), H, H_t, t, paper_direction=paper.y_O, counted=False)
+        m = replan(context, Manoeuvre(), H, H_t, t, paper=paper, counted=False)
         if m.paper_leg:
             return AutoStep(m, "leg", selection=paper, new_face=True,
                             message="selected (one leg)")

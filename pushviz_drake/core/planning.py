@@ -69,8 +69,9 @@ class PlanSettings:
     #: Free space (m) kept around the footprint: the pushers' diameter and a clearance.
     room: float
     #: OMPL's RRTConnect, when neither the direct path nor one stop is valid: its time
-    #: budget (s) per axis and final direction (and as much again to simplify); 0: not tried.
-    time_limit: float = 0.2
+    #: budget (s) per axis and final direction (and as much again to simplify); 0 (the
+    #: default): not tried, so that a plan never depends on how busy the machine is.
+    time_limit: float = 0.0
     #: Legs shorter than this (m, travelled by G) are merged into their neighbours.
     min_leg: float = 0.08
     #: Length (m) of the straight push onto the target that ends every plan.

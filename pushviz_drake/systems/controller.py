@@ -6,6 +6,7 @@ These systems see image features only (and the object's own footprint): no poses
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -16,9 +17,10 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pushviz_drake.core.angles import pixel_to_image
 from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
 from pushviz_drake.core.image_state import lyapunov_value
+from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.manoeuvre import Manoeuvre, PlannerContext, auto_step, stall_value
 from pushviz_drake.core.plan_follow import FollowSettings
-from pushviz_drake.core.planning import PlanSettings
+from pushviz_drake.core.planning import PlanSettings, rigid_pose
 from pushviz_drake.core.polygon import ContourError, clip_convex, convex_polygon
 from pushviz_drake.core.selection import (
     Selection,
@@ -85,6 +87,9 @@ class SelectorParams:
     image_size: tuple = (0, 0)
     plan_clearance: float = 0.0
     turn_radius_factor: float = 1.0
+    #: The servo's settings and the run's length, for the prediction of the paper's leg.
+    servo: ServoParams | None = None
+    duration: float = 0.0
 
     @classmethod
     def from_scenario(cls, scenario, *, pusher_radius: float) -> SelectorParams:
@@ -106,6 +111,8 @@ class SelectorParams:
             image_size=(int(scenario.camera.width), int(scenario.camera.height)),
             plan_clearance=float(k.plan_clearance),
             turn_radius_factor=float(k.turn_radius_factor),
+            servo=ServoParams.from_scenario(scenario),
+            duration=float(scenario.duration),
         )
 
     def planner_context(self, footprint: np.ndarray) -> PlannerContext:
@@ -148,7 +155,35 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
         footprint=footprint, workspace_px=region, radius_of=radius_of,
         plan_settings=PlanSettings(room=2.0 * params.pusher_radius + params.plan_clearance),
         follow_settings=FollowSettings(),
+        paper_path=None if params.servo is None else functools.partial(
+            predicted_paper_path, servo=params.servo, duration=params.duration),
     )
+
+
+def predicted_paper_path(H_now, H_target, selection, *, servo: ServoParams, duration: float):
+    """The object's poses (N, 3) in the frame of the object now, along the paper's single leg
+    on ``selection`` as the servo would drive it: the unicycle (7) of the selection's point
+    under (24)-(25) with (43)-(44), measured through ``H_now`` (object-frame metres to image
+    pixels: in the object's own frame the image is that map). None when it would not
+    converge within ``duration``."""
+    ref, arms, scale = selection.reference, selection.lever_arms, servo.speed_scale
+    target = rigid_pose(H_now, H_target)
+    c, s = math.cos(target[2]), math.sin(target[2])
+    target_M = np.array([target[0] + c * ref[0] - s * ref[1],
+                         target[1] + s * ref[0] + c * ref[1], target[2]])
+    run = simulate_kinematic(
+        start=np.array([ref[0], ref[1], 0.0]), target=target_M, H=H_now, gains=servo.gains,
+        max_speed=servo.max_speed / scale, speed_scale=scale, dt=servo.period,
+        duration=duration, r_left=arms.left / scale, r_right=arms.right / scale,
+        r_left_x=arms.left_x / scale, r_right_x=arms.right_x / scale, y_O=selection.y_O,
+        rho_tol_px=servo.rho_tolerance, phi_tol=servo.phi_tolerance,
+        terminal_radius=servo.terminal_radius,
+    )
+    if run.termination != "converged":
+        return None
+    c, s = np.cos(run.poses[:, 2]), np.sin(run.poses[:, 2])
+    return np.column_stack([run.poses[:, 0] - c * ref[0] + s * ref[1],
+                            run.poses[:, 1] - s * ref[0] - c * ref[1], run.poses[:, 2]])
 
 
 @dataclass(frozen=True)
