@@ -39,7 +39,7 @@ import sys
 
 from pushviz_drake.cli_servo import add_servo
 from pushviz_drake.cli_snapshot import add_snapshot
-from pushviz_drake.cli_support import PROG
+from pushviz_drake.cli_support import PROG, raise_interrupt
 from pushviz_drake.cli_support import DefaultsFormatter as _DefaultsFormatter
 from pushviz_drake.cli_support import error as _error
 
@@ -505,6 +505,8 @@ def _add_bench(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=2, help="parallel workers")
     p.add_argument("--mode", choices=("rendered", "projected", "kinematic"), default=None,
                    help="run every scenario in this mode (default: each scenario's own)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="set a field in every scenario, e.g. controller.planner=auto")
     p.add_argument("--out", default=None, help="output folder (default: pushviz-out/SUITE)")
     p.add_argument("--executor", choices=("process", "ray"), default="process",
                    help="local worker processes, or Ray tasks")
@@ -514,10 +516,6 @@ def _add_bench(subparsers) -> None:
     p.set_defaults(func=_cmd_bench)
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def _cmd_bench(args) -> int:
     import signal  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
@@ -525,16 +523,18 @@ def _cmd_bench(args) -> int:
     from pushviz_drake.evaluation.batch import run_batch, summarize  # noqa: PLC0415
     from pushviz_drake.evaluation.suite import load_suite  # noqa: PLC0415
     from pushviz_drake.scenario import ScenarioError  # noqa: PLC0415
+    from pushviz_drake.scenario_io import apply_overrides  # noqa: PLC0415
 
     try:
         name, scenarios = load_suite(args.suite)
+        scenarios = [apply_overrides(s, args.set) for s in scenarios]
         out = Path(args.out or f"pushviz-out/{name}")
         if not args.quiet:
             print(f"suite {name}: {len(scenarios)} scenarios, {args.jobs} "
                   f"{'Ray task slots' if args.executor == 'ray' else 'workers'}, output in "
                   f"{out}", file=sys.stderr, flush=True)
         # SIGTERM (a scheduler or kill) ends the batch as Ctrl-C does: results are kept.
-        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        previous = signal.signal(signal.SIGTERM, raise_interrupt)
         try:
             report = run_batch(scenarios, out, jobs=args.jobs, mode=args.mode,
                                executor=args.executor, ray_address=args.ray_address,

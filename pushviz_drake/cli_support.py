@@ -28,3 +28,8 @@ def error(message: str) -> int:
     """Print ``pushviz: error: MESSAGE`` on stderr and return the exit status 2."""
     print(f"{PROG}: error: {message}", file=sys.stderr)
     return 2
+
+
+def raise_interrupt(signum, frame):
+    """A signal handler that ends the work as Ctrl-C does."""
+    raise KeyboardInterrupt

@@ -4,6 +4,7 @@ checks of every value (:func:`validate_scenario`)."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import typing
@@ -298,3 +299,34 @@ def validate_scenario(s: Scenario) -> None:
     if o.target_image:
         _require(Path(o.target_image).is_file(), "object.target_image",
                  f"no such file: {o.target_image}")
+
+
+def apply_overrides(scenario: Scenario, assignments) -> Scenario:
+    """A copy of ``scenario`` with each ``"a.b=value"`` of ``assignments`` set (the field's
+    own type: numbers, true/false, text), validated. ScenarioError names a bad one."""
+    scenario = copy.deepcopy(scenario)
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        if not sep:
+            raise ScenarioError(f"--set {assignment}: expected KEY=VALUE")
+        *parents, name = key.strip().split(".")
+        owner = scenario
+        for part in parents:
+            owner = getattr(owner, part, None)
+        if owner is None or not hasattr(owner, name):
+            raise ScenarioError(f"--set {key}: no such scenario field")
+        old = getattr(owner, name)
+        try:
+            if isinstance(old, bool):
+                if text.lower() not in ("true", "false"):
+                    raise ValueError(text)
+                value = text.lower() == "true"
+            elif isinstance(old, int | float | str):
+                value = type(old)(text)
+            else:
+                raise ScenarioError(f"--set {key}: only number, true/false and text fields")
+        except ValueError:
+            raise ScenarioError(f"--set {key}: {text!r} is not a {type(old).__name__}") from None
+        setattr(owner, name, value)
+    validate_scenario(scenario)
+    return scenario

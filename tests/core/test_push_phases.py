@@ -136,11 +136,29 @@ def test_a_stall_retreats_for_a_new_selection():
 
 
 def test_a_stall_after_max_reselections_stops():
-    opened = _state(Phase.PUSH, count=2, window=StallWindow(10.0, 100.0))
-    # Selection 2 (1 re-selection < 2): retreat again; selection 3 (2 re-selections): stop.
-    assert _step(opened, time=14.0, lyapunov=99.0, selection_count=2)[0].phase == Phase.RETREAT
-    stopped, _ = _step(opened, time=14.0, lyapunov=99.0, selection_count=3)
-    assert stopped == _state(Phase.STOPPED, count=2, last_seen=14.0, stop_reason="stalled")
+    opened = _state(Phase.PUSH, count=3, window=StallWindow(10.0, 100.0))
+    # 1 re-selection so far (< 2): retreat again; 2 re-selections: stop.
+    assert _step(opened, time=14.0, lyapunov=99.0, selection_count=3,
+                 reselections=1)[0].phase == Phase.RETREAT
+    stopped, _ = _step(opened, time=14.0, lyapunov=99.0, selection_count=3, reselections=2)
+    assert stopped == _state(Phase.STOPPED, count=3, last_seen=14.0, stop_reason="stalled")
+
+
+def test_a_new_leg_on_another_face_sends_the_pushers_round():
+    # The planner starts a leg on another face (a new selection number) while pushing: the
+    # pushers leave the object first; while still travelling they head for it at once.
+    pushing = _state(Phase.PUSH, count=1, window=StallWindow(10.0, 100.0))
+    new, _ = _step(pushing, selection_count=2)
+    assert new.phase == Phase.RETREAT and new.count == 1 and new.window is None
+    assert reselect_request(new) == 1  # not 2: the selector does not take it as a stall
+    travelling = _state(Phase.ALIGN, role=1, count=1)
+    new, asked = _step(travelling, selection_count=2, role=0)
+    assert (new.phase, new.count, new.role) == (Phase.TRAVEL, 2, 0) and asked
+
+
+def test_an_infeasible_task_stops_before_anything_moves():
+    new, _ = _step(_state(Phase.TRAVEL, role=None, count=0), selected=False, infeasible=True)
+    assert new.phase == Phase.STOPPED and new.stop_reason == "infeasible"
 
 
 def test_retreat_restarts_the_approach_once_clear_and_reselected():

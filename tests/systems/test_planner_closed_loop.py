@@ -66,12 +66,12 @@ def test_a_half_turn_where_the_box_stands_is_infeasible_and_nothing_moves():
 
 @pytest.mark.slow
 def test_a_task_beyond_one_forward_leg_parks_through_face_switches():
-    # A target 0.2 m to the side with 90 deg of turn: well inside the turning circle of one
+    # A target 0.25 m to the side with 90 deg of turn: well inside the turning circle of one
     # forward push (0.54 m), so the paper's single leg cannot park it.
     scenario = _fig12()
     scenario.duration = PLANNED_DURATION
-    scenario.object.initial_pose = Pose2d(-0.1, 0.0, 90.0)
-    scenario.object.target_pose = Pose2d(0.1, 0.0, 0.0)
+    scenario.object.initial_pose = Pose2d(0.0, 0.15, 0.0)
+    scenario.object.target_pose = Pose2d(0.0, -0.1, 90.0)
     paper = copy.deepcopy(scenario)
     scenario.controller.planner = "auto"
     result = run_scenario(scenario)
