@@ -151,8 +151,8 @@ def plan_metrics(result) -> dict:
     frame, image goal, planned length), face switches, replans, planning time, how far the
     pushers travelled off the object (repositioning: every frame not pushing, after the first
     push began), and the object's path over a bound valid for pushing any face: the
-    Reeds-Shepp length of G at the tightest turning radius the plan used (OMPL), from the
-    start to where the object ended (as for the Dubins bound). For ``paper`` runs the legs
+    Reeds-Shepp length of G at the tightest turning radius any face allows (the friction
+    limit D / mu, OMPL), from the start to where the object ended (as for the Dubins bound). For ``paper`` runs the legs
     and the bound are absent (None) and the switches 0."""
     s = result.scenario
     phases = result.column("phase")
@@ -176,7 +176,9 @@ def plan_metrics(result) -> dict:
                    if float(np.dot(a.direction, b.direction)) < 0.999)
     out.update(legs=len(legs), face_switches=switches, replans=m.replans,
                planning_time_s=m.planning_time, leg_records=legs)
-    radius = m.plan.axes[0].radius if m.plan is not None else None
+    # The tightest turn any face allows: the plan's smallest radius without its margin.
+    radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor
+              if m.plan is not None else None)
     if radius and len(m.legs):
         bound = reeds_shepp_length(result.object_poses[0], result.object_poses[-1], radius)
         out["multiface_length_m"] = bound

@@ -124,9 +124,15 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     )
     ran = [r for r in records if r.get("final_position_error_m") is not None]
     mode = ", ".join(sorted({r.get("mode", "?") for r in records}))
+    planned = [r for r in ran if r.get("planner") == "auto" and r.get("legs")]
+    plan_text = (
+        f"; auto planner: median {np.median([r['face_switches'] for r in planned]):g} face "
+        f"switches, {np.median([r['replans'] for r in planned]):g} replans"
+        if planned else ""
+    )
     fig.suptitle(f"{len(records)} scenarios ({mode}): "
                  f"{sum(bool(r.get('success')) for r in records)} parked within "
-                 f"{100 * position_tolerance:g} cm and {yaw_tolerance_deg:g} deg",
+                 f"{100 * position_tolerance:g} cm and {yaw_tolerance_deg:g} deg{plan_text}",
                  y=1 - 0.3 * TITLE_IN / height_in, va="center")
 
     ax = fig.add_subplot(top[0])
@@ -167,13 +173,15 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     ax.legend()
 
     ax = fig.add_subplot(top[3])
-    ratios = [r["path_ratio"] for r in records if r.get("success") and r.get("path_ratio")]
+    # Multi-face runs have no Dubins bound: their path over the Reeds-Shepp one instead.
+    key, bound = ("multiface_path_ratio", "Reeds-Shepp") if planned else ("path_ratio", "Dubins")
+    ratios = [r[key] for r in records if r.get("success") and r.get(key)]
     if ratios:
         ax.hist(ratios, bins=20, color="tab:green")
         ax.axvline(float(np.median(ratios)), color="k", ls="--",
                    label=f"median {np.median(ratios):.2f}")
         ax.legend()
-    ax.set_xlabel("path / Dubins bound (successful runs)")
+    ax.set_xlabel(f"path / {bound} bound (successful runs)")
 
     # Label each path by its name without the suite's common prefix ("0019" for
     # "khepera_random_200_0019").
