@@ -152,8 +152,8 @@ def plan_metrics(result) -> dict:
     pushers travelled off the object (repositioning: every frame not pushing, after the first
     push began), and the object's path over a bound valid for pushing any face: the
     Reeds-Shepp length of G at the tightest turning radius any face allows (the friction
-    limit D / mu, OMPL), from the start to where the object ended (as for the Dubins bound). For ``paper`` runs the legs
-    and the bound are absent (None) and the switches 0."""
+    limit D / mu, OMPL), from the start to where the object ended (as for the Dubins bound).
+    For ``paper`` runs the legs and the bound are absent (None) and the switches 0."""
     s = result.scenario
     phases = result.column("phase")
     pushing = np.flatnonzero(phases == Phase.PUSH)
