@@ -234,6 +234,13 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         if m.paper_leg:
             return AutoStep(m, "leg", selection=paper, new_face=True,
                             message="selected (one leg)")
+        if m.infeasible and paper.feasible:
+            # No plan, but the paper's own leg meets its condition (42): that is left to
+            # try (the prediction is the unicycle's, which pushers that also push sideways,
+            # the arms' tips, outdo).
+            m = dataclasses.replace(m, paper_leg=True, infeasible="")
+            return AutoStep(m, "leg", selection=paper, new_face=True,
+                            message="no plan; one leg, as (42) allows")
         return _leg_step(context, select, m, H, H_t, t, new_face=True)
     if stall:
         return _leg_step(context, select, replan(context, m, H, H_t, t), H, H_t, t,
