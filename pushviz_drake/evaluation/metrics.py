@@ -150,9 +150,9 @@ def plan_metrics(result) -> dict:
     """The ``auto`` planner's record of a run: its legs (motion direction in the object
     frame, image goal, planned length), face switches, replans, planning time, how far the
     pushers travelled off the object (repositioning: every frame not pushing, after the first
-    push began), and the object's path over a bound valid for pushing any face: the
-    Reeds-Shepp length of G at the tightest turning radius any face allows (the friction
-    limit D / mu, OMPL), from the start to where the object ended (as for the Dubins bound).
+    push began), and the object's path over a bound valid for pushing any face
+    (:func:`multiface_bound` at the tightest turning radius any face allows, the friction
+    limit D / mu), from the start to where the object ended (as for the Dubins bound).
     For ``paper`` runs the legs and the bound are absent (None) and the switches 0."""
     s = result.scenario
     phases = result.column("phase")
@@ -180,23 +180,18 @@ def plan_metrics(result) -> dict:
     radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor
               if m.plan is not None else None)
     if radius and len(m.legs):
-        bound = reeds_shepp_length(result.object_poses[0], result.object_poses[-1], radius)
+        bound = multiface_bound(result.object_poses[0], result.object_poses[-1], radius)
         out["multiface_length_m"] = bound
         path = path_length(result.object_poses[:, :2])
         out["multiface_path_ratio"] = path / bound if bound > 1e-6 else None
     return out
 
 
-def reeds_shepp_length(start_pose, end_pose, radius: float) -> float:
-    """Shortest forwards-and-backwards path (m) of a point from one planar pose to another
-    with turns no tighter than ``radius`` (OMPL's Reeds-Shepp state space)."""
-    from ompl import base as ob  # noqa: PLC0415
-
-    space = ob.ReedsSheppStateSpace(float(radius))
-    a, b = space.allocState(), space.allocState()
-    for state, pose in ((a, start_pose), (b, end_pose)):
-        state.setX(float(pose[0]))
-        state.setY(float(pose[1]))
-        yaw = float(wrap(pose[2]))
-        state.setYaw(yaw - 2 * math.pi if yaw >= math.pi else yaw)
-    return float(space.distance(a, b))
+def multiface_bound(start_pose, end_pose, radius: float) -> float:
+    """A lower bound (m) of G's path between two poses by pushes on any faces, each turning
+    the object about a point on the pushers' line at least ``radius`` (D / mu) from their
+    midpoint M: G then turns by at most 1 / radius per metre it moves, so its path is at
+    least max(|dp|, radius |dtheta|). (A Reeds-Shepp length of G is no bound: G slips
+    sideways as it turns about M's line.)"""
+    d = np.asarray(end_pose, dtype=float) - np.asarray(start_pose, dtype=float)
+    return max(math.hypot(d[0], d[1]), radius * abs(float(wrap(d[2]))))

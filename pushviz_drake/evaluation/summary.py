@@ -173,8 +173,8 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     ax.legend()
 
     ax = fig.add_subplot(top[3])
-    # Multi-face runs have no Dubins bound: their path over the Reeds-Shepp one instead.
-    key, bound = ("multiface_path_ratio", "Reeds-Shepp") if planned else ("path_ratio", "Dubins")
+    # Multi-face runs have no Dubins bound: their path over the multi-face one instead.
+    key, bound = ("multiface_path_ratio", "multi-face") if planned else ("path_ratio", "Dubins")
     ratios = [r[key] for r in records if r.get("success") and r.get(key)]
     if ratios:
         ax.hist(ratios, bins=20, color="tab:green")
