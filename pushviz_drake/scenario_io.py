@@ -316,15 +316,15 @@ def apply_overrides(scenario: Scenario, assignments) -> Scenario:
         if owner is None or not hasattr(owner, name):
             raise ScenarioError(f"--set {key}: no such scenario field")
         old = getattr(owner, name)
+        if not isinstance(old, bool | int | float | str):
+            raise ScenarioError(f"--set {key}: only number, true/false and text fields")
         try:
             if isinstance(old, bool):
                 if text.lower() not in ("true", "false"):
                     raise ValueError(text)
                 value = text.lower() == "true"
-            elif isinstance(old, int | float | str):
-                value = type(old)(text)
             else:
-                raise ScenarioError(f"--set {key}: only number, true/false and text fields")
+                value = type(old)(text)
         except ValueError:
             raise ScenarioError(f"--set {key}: {text!r} is not a {type(old).__name__}") from None
         setattr(owner, name, value)

@@ -80,3 +80,11 @@ def test_the_stall_value_falls_by_a_fixed_path_length_per_fraction():
     d = stall_value(Manoeuvre(plan=plan, progress=Progress(0, 0.84)), False)
     assert (a - b) / a == pytest.approx((c - d) / c)  # 2 cm is the same fraction anywhere
     assert stall_value(Manoeuvre(plan=plan), True) is None
+
+
+def test_the_multiface_bound_is_the_longer_of_the_shift_and_the_turn():
+    from pushviz_drake.evaluation.metrics import multiface_bound  # noqa: PLC0415
+
+    assert multiface_bound((0, 0, 0), (0.3, 0.4, 0.1), 0.5) == pytest.approx(0.5)  # the shift
+    assert multiface_bound((0, 0, 0), (0.1, 0.0, math.pi), 0.5) == pytest.approx(0.5 * math.pi)
+    assert multiface_bound((0, 0, 3.0), (0, 0, -3.0), 1.0) == pytest.approx(2 * math.pi - 6.0)
