@@ -166,23 +166,6 @@ def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
     return tuple(sorted(axes, key=lambda a: a.radius))
 
 
-def outside_distance(points: np.ndarray, region: np.ndarray) -> float:
-    """How far (m) the farthest of ``points`` lies outside the convex CCW ``region``
-    (negative: all inside, by that margin)."""
-    a = region
-    edges = np.roll(a, -1, axis=0) - a
-    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
-    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
-    signed = np.einsum("pkj,kj->pk", points[:, None, :] - a[None, :, :], outward)
-    return float(np.max(signed))
-
-
-def placed(polygon: np.ndarray, pose) -> np.ndarray:
-    """``polygon`` (object frame) placed at planar ``pose`` in P."""
-    X = pose_matrix(pose)
-    return polygon @ X[:2, :2].T + X[:2, 2]
-
-
 def _outside(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np.ndarray:
     """(N,) how far the farthest vertex of ``polygon`` placed at each of ``poses`` lies outside
     the convex CCW ``region`` (negative: inside by that margin)."""
@@ -463,11 +446,6 @@ def _legs(poses: np.ndarray, axis_index: int, axis: PushAxis, min_leg: float) ->
         arc = np.concatenate([[0.0], np.cumsum(step_len)])
         legs.append(Leg(axis=axis_index, forward=bool(forward), poses=segment, arc=arc))
     return legs
-
-
-def pose_in_plan(H_plan: np.ndarray, H_now: np.ndarray) -> np.ndarray:
-    """The object's pose now (measured through ``H_now``) in the plan frame of ``H_plan``."""
-    return rigid_pose(H_plan, H_now)
 
 
 def goal_homography(H_plan: np.ndarray, pose) -> np.ndarray:
