@@ -82,3 +82,20 @@ def test_every_demo_has_its_scenario_file():
     for name, file in DEMOS.items():
         scenario = load_scenario(examples_dir() / file)
         assert scenario.robots == name
+
+
+@pytest.mark.timeout(300)
+def test_an_infeasible_task_is_reported_and_fails(tmp_path, capsys):
+    # A half turn of the box where it stands: the auto planner finds no way on this table.
+    text = (EXAMPLES / "khepera_fig12.yaml").read_text().replace("mode: rendered", "mode: projected")
+    text = re.sub(r"initial_pose: \{[^}]*\}", "initial_pose: {x: 0.0, y: 0.0, yaw_deg: 0}", text)
+    text = re.sub(r"target_pose: \{[^}]*\}", "target_pose: {x: 0.0, y: 0.0, yaw_deg: 180}", text)
+    text = text.replace("max_speed: 0.1}", "max_speed: 0.1, planner: auto}")
+    scenario = tmp_path / "half_turn.yaml"
+    scenario.write_text(text)
+    out_json = tmp_path / "r.json"
+    assert main(["run", str(scenario), "--json", str(out_json), "--quiet"]) == 1
+    assert "infeasible: no path keeps the object" in capsys.readouterr().err
+    result = json.loads(out_json.read_text())
+    assert result["termination"] == "infeasible" and result["stop_reason"] == "infeasible"
+    assert result["sim_time_s"] < 2.0
