@@ -87,7 +87,8 @@ def test_every_demo_has_its_scenario_file():
 @pytest.mark.timeout(300)
 def test_an_infeasible_task_is_reported_and_fails(tmp_path, capsys):
     # A half turn of the box where it stands: the auto planner finds no way on this table.
-    text = (EXAMPLES / "khepera_fig12.yaml").read_text().replace("mode: rendered", "mode: projected")
+    text = (EXAMPLES / "khepera_fig12.yaml").read_text()
+    text = text.replace("mode: rendered", "mode: projected")
     text = re.sub(r"initial_pose: \{[^}]*\}", "initial_pose: {x: 0.0, y: 0.0, yaw_deg: 0}", text)
     text = re.sub(r"target_pose: \{[^}]*\}", "target_pose: {x: 0.0, y: 0.0, yaw_deg: 180}", text)
     text = text.replace("max_speed: 0.1}", "max_speed: 0.1, planner: auto}")
