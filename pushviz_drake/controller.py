@@ -8,9 +8,9 @@ frames, latency, corner noise: they stand for the detector and the image pipelin
 where those do, between the feature source and its users), the direction and pushing-point
 selector (Secs. 4-5; with ``controller.planner: auto`` it also plans and sequences the legs,
 :mod:`pushviz_drake.core.manoeuvre`), the visual servo (24)-(25), (42)-(44), and the robot
-kind's pusher adapter. It has no access to ground truth, the camera's pose or intrinsics: its only inputs
-are the camera port and the robots' own feedback (``arm_status_i``), so the uncalibrated rule
-holds by construction. Exported ports:
+kind's pusher adapter. It has no access to ground truth, the camera's pose or intrinsics: its
+only inputs are the camera port and the robots' own feedback (``arm_status_i``), so the
+uncalibrated rule holds by construction. Exported ports:
 
 - input ``camera.rgb_image`` or ``camera.marker_corners`` (as the station's output), and the
   robot kind's feedback inputs;
