@@ -89,6 +89,9 @@ class PlannerContext:
     radius_of: Callable[[np.ndarray], float]
     plan_settings: PlanSettings
     follow_settings: FollowSettings
+    #: True for pushers that also push sideways (the arms' tips): the unicycle prediction
+    #: below does not model them, and the paper's leg is taken whenever it meets (42).
+    sideways: bool = False
     #: ``paper_path(H_now, H_target, selection)``: the object's poses (N, 3) in the plan frame
     #: along the paper's single leg as the law would drive it (the unicycle (7) seen through
     #: ``H_now``: a prediction from the images alone), None when it would not converge.
@@ -230,6 +233,10 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     single leg from where the object is."""
     if m is None:
         paper = select(H, H_t, None)
+        if context.sideways and paper.feasible:
+            m = dataclasses.replace(Manoeuvre(), paper_leg=True)
+            return AutoStep(m, "leg", selection=paper, new_face=True,
+                            message="selected (one leg)")
         m = replan(context, Manoeuvre(), H, H_t, t, paper=paper, counted=False)
         if m.paper_leg:
             return AutoStep(m, "leg", selection=paper, new_face=True,

@@ -174,7 +174,7 @@ def plan_metrics(result) -> dict:
                  start_time_s=r.start_time) for r in m.legs]
     switches = sum(1 for a, b in zip(m.legs, m.legs[1:], strict=False)
                    if float(np.dot(a.direction, b.direction)) < 0.999)
-    out.update(legs=len(legs), face_switches=switches, replans=m.replans,
+    out.update(legs=len(legs) or int(m.paper_leg), face_switches=switches, replans=m.replans,
                planning_time_s=m.planning_time, leg_records=legs)
     # The tightest turn any face allows: the plan's smallest radius without its margin.
     radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor

@@ -155,6 +155,7 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
         footprint=footprint, workspace_px=region, radius_of=radius_of,
         plan_settings=PlanSettings(room=2.0 * params.pusher_radius + params.plan_clearance),
         follow_settings=FollowSettings(),
+        sideways=params.directions == "face_normal_centre",
         paper_path=None if params.servo is None else functools.partial(
             predicted_paper_path, servo=params.servo, duration=params.duration),
     )
