@@ -102,9 +102,8 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         run, manoeuvre = _auto_run(scenario, footprint, features, start, target, H_W, gains,
                                    selection)
     if run is None:  # the paper's planner, or a plan that is the paper's single leg
-        run = _joined([(_drive(scenario, selection, start, target, H_W, final=True,
-                               duration=scenario.duration, gains=gains), selection, 0.0)],
-                      p.radius)
+        run = _paper_frames(_drive(scenario, selection, start, target, H_W,
+                                   duration=scenario.duration, gains=gains), selection, p.radius)
     selection = run.selection or selection
     scale = k.speed_scale
     n = len(run.times)
@@ -156,7 +155,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     return result
 
 
-def _drive(scenario, selection, pose, goal, H_W, *, final, duration, gains):
+def _drive(scenario, selection, pose, goal, H_W, *, duration, gains):
     """The paper's single leg: the unicycle of the selection's reference point M from the
     object at ``pose`` to ``goal`` (W)."""
     k = scenario.controller
@@ -182,9 +181,9 @@ def _drive(scenario, selection, pose, goal, H_W, *, final, duration, gains):
 
 
 @dataclasses.dataclass
-class _Joined:
-    """The legs' runs end to end: times, object and pusher poses (W), image states and
-    commands, each robot's lateral lever arm, the leg of every row, the last termination."""
+class _Frames:
+    """A kinematic run's frames: times, object and pusher poses (W), image states and
+    commands, each robot's lateral lever arm, the leg of every row, the termination."""
 
     times: np.ndarray
     object_poses: np.ndarray
@@ -200,27 +199,21 @@ class _Joined:
     selection: object = None
 
 
-def _joined(pieces, radius: float) -> _Joined:
-    parts = []
-    for index, (run, selection, t0) in enumerate(pieces):
-        ref = selection.reference
-        X = _pose_matrices(run.poses)
-        objects = np.column_stack([_compose_all(X, -ref), run.poses[:, 2]])
-        heading = math.atan2(selection.y_O[1], selection.y_O[0])
-        centres = [c - radius * selection.y_O for c in (selection.push.P_L, selection.push.P_R)]
-        pushers = np.stack(
-            [np.column_stack([_compose_all(X, c - ref), run.poses[:, 2] + heading])
-             for c in centres], axis=1)
-        arms = selection.lever_arms
-        skip = 1 if index else 0  # each leg's first row is the previous leg's last
-        rows = slice(skip, None)
-        parts.append(dict(
-            times=run.times[rows] + t0, object_poses=objects[rows], pusher_poses=pushers[rows],
-            image_states=run.image_states[rows], v=run.v[rows], omega=run.omega[rows],
-            r_x=np.tile([arms.left_x, arms.right_x], (len(run.times) - skip, 1)),
-            leg_index=np.full(len(run.times) - skip, index)))
-    return _Joined(**{key: np.concatenate([p[key] for p in parts]) for key in parts[0]},
-                   termination=pieces[-1][0].termination)
+def _paper_frames(run, selection, radius: float) -> _Frames:
+    """The frames of the paper's single leg (:func:`_drive`'s run on ``selection``)."""
+    ref = selection.reference
+    X = _pose_matrices(run.poses)
+    heading = math.atan2(selection.y_O[1], selection.y_O[0])
+    centres = [c - radius * selection.y_O for c in (selection.push.P_L, selection.push.P_R)]
+    pushers = np.stack(
+        [np.column_stack([_compose_all(X, c - ref), run.poses[:, 2] + heading])
+         for c in centres], axis=1)
+    arms, n = selection.lever_arms, len(run.times)
+    return _Frames(
+        times=run.times, object_poses=np.column_stack([_compose_all(X, -ref), run.poses[:, 2]]),
+        pusher_poses=pushers, image_states=run.image_states, v=run.v, omega=run.omega,
+        r_x=np.tile([arms.left_x, arms.right_x], (n, 1)), leg_index=np.zeros(n, dtype=int),
+        termination=run.termination)
 
 
 def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
@@ -297,11 +290,11 @@ def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
         x, y, yaw = unicycle_arc(M[0], M[1], pose[2], scale * command.v, command.omega, dt=dt,
                                  heading=heading)
         pose = np.array([*_compose((x, y, yaw), -np.asarray(ref)), yaw])
-    return _rows_joined(rows, termination, message, radius, selection), m
+    return _auto_frames(rows, termination, message, radius, selection), m
 
 
-def _rows_joined(rows, termination, message, radius, selection) -> _Joined:
-    """The auto run's frames as a :class:`_Joined`."""
+def _auto_frames(rows, termination, message, radius, selection) -> _Frames:
+    """The auto run's frames as a :class:`_Frames`."""
     pushers, r_x = [], []
     for _, pose, sel, *_ in rows:
         heading = pose[2] + math.atan2(sel.y_O[1], sel.y_O[0])
@@ -309,7 +302,7 @@ def _rows_joined(rows, termination, message, radius, selection) -> _Joined:
                         for c in (sel.push.P_L, sel.push.P_R)])
         arms = sel.lever_arms
         r_x.append((arms.left_x, arms.right_x))
-    return _Joined(
+    return _Frames(
         times=np.array([r[0] for r in rows]), object_poses=np.array([r[1] for r in rows]),
         pusher_poses=np.array(pushers),
         image_states=np.array([[r[3].rho_bar, r[3].alpha_bar, r[3].phi_bar, r[3].psi_bar]

@@ -128,8 +128,7 @@ def paper_leg(context, H_now, H_target, paper, goal, workspace, axes) -> Plan | 
     if np.max(checker.violations(poses)) > 1e-9:
         return None
     index = int(np.argmax([abs(float(a.y @ paper.y_O)) for a in axes]))
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
-    leg = Leg(axis=index, forward=float(axes[index].y @ paper.y_O) > 0, poses=poses, arc=arc)
+    leg = Leg.along(index, float(axes[index].y @ paper.y_O) > 0, poses)
     return Plan(legs=(leg,), axes=tuple(axes), goal=goal, direct=True, planning_time=0.0)
 
 
@@ -178,9 +177,7 @@ def goal_for(state: Manoeuvre, H_now: np.ndarray, H_target: np.ndarray,
     pose = rigid_pose(state.H_plan, H_now)
     step = follow_step(state.plan, state.progress, pose, settings)
     state = dataclasses.replace(state, progress=step.progress)
-    if step.event == "leg done":
-        return state, H_target, step.event
-    if step.goal is None:
+    if step.event == "leg done" or step.goal is None:
         return state, H_target, step.event
     carrot = pursuit_pose(pose, step.goal, state.leg.direction(state.plan.axes))
     return state, goal_homography(state.H_plan, carrot), step.event

@@ -15,10 +15,11 @@ bounded curvature is the Reeds-Shepp car: a reversal (a cusp of the path) is a f
 each stretch between cusps is one *leg* driven by the paper's law (24)-(25). An object without
 an opposite face for an axis (a triangle) is a Dubins car along it: forwards only.
 
-The state is valid when the footprint, grown by ``room`` (where the pushers must fit, behind a
-face and on their way round to the other one), lies inside the workspace. A start or a target
-nearer the edge than that is allowed as far as it already intrudes (never further): the
-clearance demanded is the smaller of ``room`` and what the start and the target leave.
+Every pose must keep the footprint inside the workspace; along a path, by the direction of
+motion, also the strip ``room`` deep behind the pushed face (the pushers), and at the start and
+at each cusp the footprint grown by ``room`` all round (the pushers go round it). A start or a
+target nearer the edge than that is allowed as far as it already intrudes, never further
+(:class:`_Checker`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.homography import apply_homography, invert_homography
-from pushviz_drake.core.polygon import face_normals, inflate_polygon
+from pushviz_drake.core.polygon import face_normals, inflate_polygon, signed_area
 from pushviz_drake.core.unicycle import pose_matrix
 
 #: Angle (rad) within which an inward face normal counts as opposite to an axis.
@@ -91,6 +92,12 @@ class Leg:
     poses: np.ndarray
     arc: np.ndarray
 
+    @classmethod
+    def along(cls, axis: int, forward: bool, poses: np.ndarray) -> Leg:
+        """The leg through ``poses``, its arc lengths measured along them."""
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
+        return cls(axis=axis, forward=bool(forward), poses=poses, arc=arc)
+
     @property
     def goal(self) -> np.ndarray:
         return self.poses[-1]
@@ -119,10 +126,6 @@ class Plan:
     planning_time: float
 
     @property
-    def length(self) -> float:
-        return float(sum(leg.length for leg in self.legs))
-
-    @property
     def face_switches(self) -> int:
         return sum(1 for a, b in zip(self.legs, self.legs[1:], strict=False)
                    if (a.axis, a.forward) != (b.axis, b.forward))
@@ -141,9 +144,7 @@ def rigid_pose(H_from: np.ndarray, H_to: np.ndarray) -> np.ndarray:
 def plane_polygon(H_plan: np.ndarray, polygon_px: np.ndarray) -> np.ndarray:
     """An image-frame polygon (pixels, y up) carried into P through ``H_plan^-1``, CCW."""
     points = apply_homography(invert_homography(H_plan), np.asarray(polygon_px, dtype=float))
-    area = 0.5 * float(np.sum(points[:, 0] * np.roll(points[:, 1], -1)
-                              - np.roll(points[:, 0], -1) * points[:, 1]))
-    return points if area > 0 else points[::-1].copy()
+    return points if signed_area(points) > 0 else points[::-1].copy()
 
 
 def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
@@ -359,7 +360,7 @@ def _ompl_path(axis, start, goal, checker, workspace, settings, direct_only):
         return direct
     if direct_only:
         return None
-    via = _one_stop_path(space, a, b, axis, checker, workspace, sample, to_pose)
+    via = _one_stop_path(space, a, b, axis, checker, workspace, sample)
     if via is not None or settings.time_limit <= 0:
         return via
     _seed_ompl(settings.seed)
@@ -391,7 +392,7 @@ STOP_CHECKS = 12
 STOP_TRIES = 80
 
 
-def _one_stop_path(space, a, b, axis, checker, workspace, sample, to_pose):
+def _one_stop_path(space, a, b, axis, checker, workspace, sample):
     """The cheapest valid path through one stop pose: the shortest Reeds-Shepp paths start ->
     stop -> goal over a grid of stops (valid poses in the workspace), tried in order of length;
     the cost is the length plus ``SWITCH_COST`` per face switch. None when none is valid."""
@@ -442,9 +443,7 @@ def _legs(poses: np.ndarray, axis_index: int, axis: PushAxis, min_leg: float) ->
         if legs and legs[-1].forward == forward:
             segment = np.vstack([legs[-1].poses, segment])
             legs.pop()
-        step_len = np.hypot(*np.diff(segment[:, :2], axis=0).T)
-        arc = np.concatenate([[0.0], np.cumsum(step_len)])
-        legs.append(Leg(axis=axis_index, forward=bool(forward), poses=segment, arc=arc))
+        legs.append(Leg.along(axis_index, forward, segment))
     return legs
 
 
