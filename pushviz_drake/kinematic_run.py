@@ -22,7 +22,6 @@ import numpy as np
 from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import plane_to_image_homography
 from pushviz_drake.core.image_state import lyapunov_values
-from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.selection import select_task
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.scenario import Scenario
@@ -65,9 +64,11 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     from pushviz_drake.scene.camera import pinhole_camera  # noqa: PLC0415
     from pushviz_drake.scene.object_model import footprint_vertices, object_layout  # noqa: PLC0415
     from pushviz_drake.station import check_layout  # noqa: PLC0415
-    from pushviz_drake.systems.controller import (
-        CONTROLLER_TELEMETRY,  # noqa: PLC0415
-        SelectorParams,  # noqa: PLC0415
+    from pushviz_drake.systems.controller import (  # noqa: PLC0415
+        CONTROLLER_TELEMETRY,
+        SelectorParams,
+        ServoParams,
+        drive_selection,
     )
     from pushviz_drake.systems.khepera import KHEPERA_TELEMETRY  # noqa: PLC0415
 
@@ -102,8 +103,9 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         run, manoeuvre = _auto_run(scenario, footprint, features, start, target, H_W, gains,
                                    selection)
     if run is None:  # the paper's planner, or a plan that is the paper's single leg
-        run = _paper_frames(_drive(scenario, selection, start, target, H_W,
-                                   duration=scenario.duration, gains=gains), selection, p.radius)
+        run = _paper_frames(drive_selection(selection, start, target, H_W,
+                                            servo=ServoParams.from_scenario(scenario),
+                                            duration=scenario.duration), selection, p.radius)
     selection = run.selection or selection
     scale = k.speed_scale
     n = len(run.times)
@@ -155,31 +157,6 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     return result
 
 
-def _drive(scenario, selection, pose, goal, H_W, *, duration, gains):
-    """The paper's single leg: the unicycle of the selection's reference point M from the
-    object at ``pose`` to ``goal`` (W)."""
-    k = scenario.controller
-    ref, arms, scale = selection.reference, selection.lever_arms, k.speed_scale
-    return simulate_kinematic(
-        start=np.array([*_compose(pose, ref), pose[2]]),
-        target=np.array([*_compose(goal, ref), goal[2]]),
-        H=H_W,
-        gains=gains,
-        max_speed=k.max_speed / scale,
-        speed_scale=scale,
-        dt=1.0 / scenario.camera.rate_hz,
-        duration=duration,
-        r_left=arms.left / scale,
-        r_right=arms.right / scale,
-        r_left_x=arms.left_x / scale,
-        r_right_x=arms.right_x / scale,
-        y_O=selection.y_O,
-        rho_tol_px=k.rho_tolerance_px,
-        phi_tol=math.radians(k.phi_tolerance_deg),
-        terminal_radius=k.terminal_radius_px,
-    )
-
-
 @dataclasses.dataclass
 class _Frames:
     """A kinematic run's frames: times, object and pusher poses (W), image states and
@@ -200,7 +177,7 @@ class _Frames:
 
 
 def _paper_frames(run, selection, radius: float) -> _Frames:
-    """The frames of the paper's single leg (:func:`_drive`'s run on ``selection``)."""
+    """The frames of the paper's single leg: ``drive_selection``'s ``run`` on ``selection``."""
     ref = selection.reference
     X = _pose_matrices(run.poses)
     heading = math.atan2(selection.y_O[1], selection.y_O[0])
@@ -223,7 +200,7 @@ def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
     point of the selection in force (G along a leg's carrot, M homing on the target); face
     switches take no time (no robots). Returns the joined run and the planner's state; the
     run is None when the plan is the paper's single leg (``first``: its selection), which
-    :func:`_drive` runs as for ``planner: paper``."""
+    runs as for ``planner: paper``."""
     from pushviz_drake.core.control_law import servo_command  # noqa: PLC0415
     from pushviz_drake.core.manoeuvre import auto_step  # noqa: PLC0415
     from pushviz_drake.core.selection import image_state_for  # noqa: PLC0415

@@ -29,6 +29,7 @@ from pushviz_drake.core.selection import (
     servo_geometry,
     turning_radius_of,
 )
+from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.scenario import pushing_mu
@@ -163,28 +164,35 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
 
 def predicted_paper_path(H_now, H_target, selection, *, servo: ServoParams, duration: float):
     """The object's poses (N, 3) in the frame of the object now, along the paper's single leg
-    on ``selection`` as the servo would drive it: the unicycle (7) of the selection's point
-    under (24)-(25) with (43)-(44), measured through ``H_now`` (object-frame metres to image
-    pixels: in the object's own frame the image is that map). None when it would not
-    converge within ``duration``."""
-    ref, arms, scale = selection.reference, selection.lever_arms, servo.speed_scale
-    target = rigid_pose(H_now, H_target)
-    c, s = math.cos(target[2]), math.sin(target[2])
-    target_M = np.array([target[0] + c * ref[0] - s * ref[1],
-                         target[1] + s * ref[0] + c * ref[1], target[2]])
-    run = simulate_kinematic(
-        start=np.array([ref[0], ref[1], 0.0]), target=target_M, H=H_now, gains=servo.gains,
-        max_speed=servo.max_speed / scale, speed_scale=scale, dt=servo.period,
-        duration=duration, r_left=arms.left / scale, r_right=arms.right / scale,
-        r_left_x=arms.left_x / scale, r_right_x=arms.right_x / scale, y_O=selection.y_O,
-        rho_tol_px=servo.rho_tolerance, phi_tol=servo.phi_tolerance,
-        terminal_radius=servo.terminal_radius,
-    )
+    on ``selection`` as the servo would drive it (:func:`drive_selection` through ``H_now``:
+    in the object's own frame the image is that map). None when it would not converge within
+    ``duration``."""
+    run = drive_selection(selection, np.zeros(3), rigid_pose(H_now, H_target), H_now,
+                          servo=servo, duration=duration)
     if run.termination != "converged":
         return None
+    ref = selection.reference
     c, s = np.cos(run.poses[:, 2]), np.sin(run.poses[:, 2])
     return np.column_stack([run.poses[:, 0] - c * ref[0] + s * ref[1],
                             run.poses[:, 1] - s * ref[0] - c * ref[1], run.poses[:, 2]])
+
+
+def drive_selection(selection, pose, goal, H, *, servo: ServoParams, duration: float):
+    """The paper's leg on ``selection`` as the unicycle (7) of its reference point M under
+    (24)-(25) with (43)-(44) and the servo's settings, from the object at ``pose`` to
+    ``goal`` (planar poses in the plane ``H`` maps into the image): simulate_kinematic's
+    result, in poses of M."""
+    ref, arms, scale = selection.reference, selection.lever_arms, servo.speed_scale
+    point = np.array([ref[0], ref[1], 1.0])
+    return simulate_kinematic(
+        start=np.array([*(pose_matrix(pose) @ point)[:2], pose[2]]),
+        target=np.array([*(pose_matrix(goal) @ point)[:2], goal[2]]),
+        H=H, gains=servo.gains, max_speed=servo.max_speed / scale, speed_scale=scale,
+        dt=servo.period, duration=duration, r_left=arms.left / scale,
+        r_right=arms.right / scale, r_left_x=arms.left_x / scale,
+        r_right_x=arms.right_x / scale, y_O=selection.y_O, rho_tol_px=servo.rho_tolerance,
+        phi_tol=servo.phi_tolerance, terminal_radius=servo.terminal_radius,
+    )
 
 
 @dataclass(frozen=True)
