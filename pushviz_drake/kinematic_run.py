@@ -23,6 +23,7 @@ from pushviz_drake.core.approach import Phase
 from pushviz_drake.core.camera_model import plane_to_image_homography
 from pushviz_drake.core.image_state import lyapunov_values
 from pushviz_drake.core.selection import select_task
+from pushviz_drake.core.turning import turn_selection
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.scenario import Scenario
 
@@ -91,17 +92,22 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
         scenario, pusher_radius=robot_kind(scenario).pusher_radius(scenario)
     ).select_task_settings()
     gains = settings["gains"]
-    selection = select_task(
-        features(start).object_homography, features(target).object_homography, footprint,
-        **settings,
-    )
+    H_start, H_target = features(start).object_homography, features(target).object_homography
+    try:
+        selection = select_task(H_start, H_target, footprint, **settings)
+    except ValueError:
+        if k.planner != "auto":
+            raise
+        # G on its target: no direction to push in; the plan may turn the object in place
+        # (drawn, should it end at once, with the robots where a turn would put them).
+        selection = turn_selection(H_start, H_target, footprint, 1,
+                                   pusher_radius=settings["pusher_radius"])
     H_W = plane_to_image_homography(camera, o.height)
     if before_simulation is not None:
         before_simulation()
     run = manoeuvre = None
     if k.planner == "auto":
-        run, manoeuvre = _auto_run(scenario, footprint, features, start, target, H_W, gains,
-                                   selection)
+        run, manoeuvre = _auto_run(scenario, footprint, features, start, target, selection)
     if run is None:  # the paper's planner, or a plan that is the paper's single leg
         run = _paper_frames(drive_selection(selection, start, target, H_W,
                                             servo=ServoParams.from_scenario(scenario),
@@ -193,21 +199,29 @@ def _paper_frames(run, selection, radius: float) -> _Frames:
         termination=run.termination)
 
 
-def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
+def _auto_run(scenario, footprint, features, start, target, first):
     """``controller.planner: auto`` on the unicycle: every frame the selector's decision
     (:func:`~pushviz_drake.core.manoeuvre.auto_step`, on the projected image of the object
     now), the servo's command towards its goal, and an exact step of (7) for the reference
-    point of the selection in force (G along a leg's carrot, M homing on the target); face
-    switches take no time (no robots). Returns the joined run and the planner's state; the
-    run is None when the plan is the paper's single leg (``first``: its selection), which
-    runs as for ``planner: paper``."""
-    from pushviz_drake.core.control_law import servo_command  # noqa: PLC0415
-    from pushviz_drake.core.manoeuvre import auto_step  # noqa: PLC0415
+    point of the selection in force (G along a leg's carrot, M homing on the target), or a
+    rotation about G for a turn in place; face switches take no time (no robots). A stall
+    (the adapters' test: :func:`~pushviz_drake.core.stall.stall_step`) replans, as a stall of
+    the robots does, until ``max_reselections``; then the run stops. Returns
+    the joined run and the planner's state; the run is None when the plan is the paper's
+    single leg (``first``: its selection), which runs as for ``planner: paper``."""
+    from pushviz_drake.core.image_state import lyapunov_value  # noqa: PLC0415
+    from pushviz_drake.core.manoeuvre import auto_step, stall_value  # noqa: PLC0415
+    from pushviz_drake.core.push_phases import after_stall  # noqa: PLC0415
+    from pushviz_drake.core.stall import stall_step  # noqa: PLC0415
     from pushviz_drake.core.selection import image_state_for  # noqa: PLC0415
     from pushviz_drake.core.unicycle import unicycle_arc  # noqa: PLC0415
     from pushviz_drake.robots import robot_kind  # noqa: PLC0415
     from pushviz_drake.station import table_outline_px  # noqa: PLC0415
-    from pushviz_drake.systems.controller import SelectorParams  # noqa: PLC0415
+    from pushviz_drake.systems.controller import (  # noqa: PLC0415
+        SelectorParams,
+        ServoParams,
+        object_command,
+    )
 
     k, radius = scenario.controller, scenario.pushers.radius
     params = SelectorParams.from_scenario(
@@ -222,16 +236,22 @@ def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
         return select_task(H, H_goal, footprint, only=only, **settings)
 
     dt, scale = 1.0 / scenario.camera.rate_hz, k.speed_scale
+    servo = ServoParams.from_scenario(scenario)
+    gains = servo.gains.as_kwargs()
     H_t = features(target).object_homography
     pose, m, selection, home, goal, final, leg = np.array(start, float), None, None, None, \
         None, True, -1
     rows, termination, message = [], "timeout", ""
+    window, stalled = None, False
     steps = int(round(scenario.duration / dt))
     for i in range(steps + 1):
         t = i * dt
         H = features(pose).object_homography
-        step = auto_step(context, select, m, H, H_t, t, stall=False,
-                         current_y=None if selection is None else selection.y_O,
+        if stalled and after_stall(m.replans, k.max_reselections) == Phase.STOPPED:
+            termination = "stalled"
+            break
+        step = auto_step(context, select, m, H, H_t, t, stall=stalled,
+                         current_y=None if selection is None or selection.turn else selection.y_O,
                          homing_ready=home is not None, max_replans=k.max_replans)
         m = step.manoeuvre
         if i == 0 and m.paper_leg:
@@ -243,24 +263,28 @@ def _auto_run(scenario, footprint, features, start, target, H_W, gains, first):
             break
         if step.action == "leg":
             selection, home, goal, leg = step.selection, step.home, step.goal, leg + 1
-            message = step.message
+            message, window = step.message, None
         elif step.action == "home":
             selection, home, goal = home, None, None
         elif step.action == "follow":
             goal = step.goal
         final = m.final
-        state, _, _ = image_state_for(H, H_t if goal is None else goal, selection.y_O,
-                                      selection.reference)
-        arms = selection.lever_arms
-        command = servo_command(
-            state, gains, r_left=arms.left / scale, r_right=arms.right / scale,
-            r_left_x=arms.left_x / scale, r_right_x=arms.right_x / scale,
-            max_speed=k.max_speed / scale, terminal_radius=k.terminal_radius_px)
+        H_goal = H_t if goal is None else goal
+        state, _, _ = image_state_for(H, H_goal, selection.y_O, selection.reference)
+        command = object_command(selection, H, H_goal, state, servo)
         rows.append((t, pose.copy(), selection, state, command.v, command.omega, leg))
         if final and goal is None and state.rho_bar < k.rho_tolerance_px and \
                 abs(state.phi_bar) < math.radians(k.phi_tolerance_deg):
             termination = "converged"
             break
+        # The adapters' stall test on the same value (the path left along a leg, else V).
+        remaining = stall_value(m, goal is None)
+        window, stalled = stall_step(
+            window, t, lyapunov_value(state, **gains) if remaining is None else remaining,
+            duration=k.stall_window, min_decrease=k.stall_decrease)
+        if selection.turn:  # in place, about G
+            pose = np.array([pose[0], pose[1], pose[2] + command.omega * dt])
+            continue
         ref = selection.reference
         M = _compose(pose, ref)
         heading = math.atan2(selection.y_O[1], selection.y_O[0])
@@ -274,9 +298,9 @@ def _auto_frames(rows, termination, message, radius, selection) -> _Frames:
     """The auto run's frames as a :class:`_Frames`."""
     pushers, r_x = [], []
     for _, pose, sel, *_ in rows:
-        heading = pose[2] + math.atan2(sel.y_O[1], sel.y_O[0])
-        pushers.append([[*_compose(pose, c - radius * sel.y_O), heading]
-                        for c in (sel.push.P_L, sel.push.P_R)])
+        pushers.append([[*_compose(pose, c - radius * y), pose[2] + math.atan2(y[1], y[0])]
+                        for c, y in zip((sel.push.P_L, sel.push.P_R), sel.push_directions,
+                                        strict=True)])
         arms = sel.lever_arms
         r_x.append((arms.left_x, arms.right_x))
     return _Frames(

@@ -223,6 +223,9 @@ class ControllerConfig:
     #: The turning radius the plan uses, over the friction limit D / mu of one face (the
     #: measured one: docs/planner.md).
     turn_radius_factor: float = 1.25
+    #: Plans may turn the object in place, the two robots on opposite faces (``auto``,
+    #: Khepera robots; see docs/planner.md).
+    turn_in_place: bool = True
     #: Drift-, stall- and leg-caused replans at most (``auto``); then a stall stops.
     max_replans: int = 8
     #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),

@@ -59,18 +59,22 @@ class ApproachTargets:
     standoff: np.ndarray
     #: Inward unit normal of the contour at ``point``.
     normal: np.ndarray
+    #: Unit direction the pusher pushes in (the motion direction, or for a turn the normal).
+    direction: np.ndarray
 
 
 def approach_targets(
-    point: np.ndarray, normal: np.ndarray, y_O: np.ndarray, *, radius: float, standoff: float
+    point: np.ndarray, normal: np.ndarray, direction: np.ndarray, *, radius: float,
+    standoff: float
 ) -> ApproachTargets:
-    """Contact and standoff poses of a round pusher that pushes ``point`` along ``y_O``.
+    """Contact and standoff poses of a round pusher that pushes ``point`` along ``direction``
+    (the motion direction y_O, or for a turn the normal).
 
     ``normal`` is the contour's inward unit normal at ``point``: a disc touching the contour
     there has its centre at ``point - radius * normal``. The standoff lies ``standoff`` behind
-    that along the motion direction, so driving straight along ``y_O`` from it makes contact.
+    that along ``direction``, so driving straight along it from there makes contact.
     """
-    y = np.asarray(y_O, dtype=float) / np.linalg.norm(y_O)
+    y = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
     point = np.asarray(point, dtype=float)
     contact = point - radius * np.asarray(normal, dtype=float)
     return ApproachTargets(
@@ -78,6 +82,7 @@ def approach_targets(
         contact=contact,
         standoff=contact - standoff * y,
         normal=np.asarray(normal, dtype=float),
+        direction=y,
     )
 
 
@@ -294,7 +299,6 @@ def approach_command(
     position: np.ndarray,
     heading: np.ndarray,
     targets: ApproachTargets,
-    y_O: np.ndarray,
     obstacle: np.ndarray,
     max_speed: float,
     stepping_out: bool = False,
@@ -303,10 +307,11 @@ def approach_command(
     frame.
 
     ``obstacle``: the object's footprint grown by the pusher radius plus a clearance. TRAVEL
-    follows :func:`plan_path_around` to the standoff; ALIGN turns on the spot to ``y_O``;
-    CONTACT creeps at half speed towards the pushing point until the pusher's rim is within
-    ``CONTACT_TOLERANCE`` of the contour's tangent line at the point (pushing along an oblique
-    ``y_O`` slides the pusher along the face, so the contact position itself is not a goal).
+    follows :func:`plan_path_around` to the standoff; ALIGN turns on the spot to the push
+    direction ``targets.direction``; CONTACT creeps at half speed towards the pushing point
+    until the pusher's rim is within ``CONTACT_TOLERANCE`` of the contour's tangent line at
+    the point (pushing along an oblique direction slides the pusher along the face, so the
+    contact position itself is not a goal).
     The returned ``stepping_out`` says that TRAVEL sent the pusher out from beside the object
     (:func:`step_out_point`); the caller passes it back next frame, which keeps the pusher
     stepping out until it has left the waypoint polygon.
@@ -332,8 +337,8 @@ def approach_command(
         v, omega = go_to_point(position, heading, waypoint, max_speed=max_speed)
         return v, omega, False, step is not None
     if phase == Phase.ALIGN:
-        error = abs(signed_angle(heading, y_O))
-        return 0.0, turn_to(heading, y_O), bool(error < ALIGN_TOLERANCE), False
+        error = abs(signed_angle(heading, targets.direction))
+        return 0.0, turn_to(heading, targets.direction), bool(error < ALIGN_TOLERANCE), False
     if phase == Phase.CONTACT:
         gap = float((targets.contact - position) @ targets.normal)
         if gap < CONTACT_TOLERANCE:
@@ -382,16 +387,18 @@ def retreat_command(
 ) -> tuple[float, float, bool]:
     """(v, omega, done) of a pusher moving straight away from the object (object frame).
 
-    Drives at ``max_speed`` without turning, backwards when its heading points towards the
-    object's centre (the origin of O; the usual case after pushing) and forwards otherwise,
-    until its centre is ``margin`` outside ``obstacle`` (the footprint grown by the pusher
-    radius plus a clearance), from where TRAVEL can plan around the object.
+    Until its centre is ``margin`` outside ``obstacle`` (the footprint grown by the pusher
+    radius plus a clearance), from where TRAVEL can plan around the object, it leaves along
+    the outward normal of the nearest edge (:func:`escape_command`): backwards, after a push
+    along a face's normal, at once; a robot that was turning the object (its heading along
+    the face's edge, where driving would drag the object) first turns on the spot.
     """
     position = np.asarray(position, dtype=float)
-    if not point_in_polygon(position, inflate_polygon(obstacle, margin)):
+    grown = inflate_polygon(obstacle, margin)
+    if not point_in_polygon(position, grown):
         return 0.0, 0.0, True
-    away = 1.0 if float(np.asarray(heading, dtype=float) @ position) > 0.0 else -1.0
-    return away * float(max_speed), 0.0, False
+    v, omega = escape_command(position, heading, grown, max_speed=max_speed)
+    return v, omega, False
 
 
 def must_yield(

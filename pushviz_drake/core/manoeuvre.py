@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import (
@@ -33,24 +34,28 @@ from pushviz_drake.core.planning import (
     PushAxis,
     goal_homography,
     make_checker,
-    plan_manoeuvre,
     plane_polygon,
     push_axes,
     rigid_pose,
 )
+from pushviz_drake.core.turn_planning import plan_with_turns
+from pushviz_drake.core.turning import turn_selection
 
 
 @dataclass(frozen=True)
 class LegRecord:
     """One leg as started, for the run's results: the pushed face's motion direction (object
     frame), the goal's image point and direction (image-frame pixels, at G; for the last leg
-    the target's), the planned length (m of G's path), and the time it started (s)."""
+    the target's), the planned length (m of G's path), and the time it started (s). A turn
+    in place (``turn`` +1 CCW, -1 CW) has no motion direction (0, 0), the image direction
+    of the body's x axis at the goal, and ``TURN_ARC`` m per radian turned as its length."""
 
     direction: tuple
     goal_point: tuple
     goal_direction: tuple
     length: float
     start_time: float
+    turn: int = 0
 
 
 @dataclass(frozen=True)
@@ -96,6 +101,8 @@ class PlannerContext:
     #: along the paper's single leg as the law would drive it (the unicycle (7) seen through
     #: ``H_now``: a prediction from the images alone), None when it would not converge.
     paper_path: Callable | None = None
+    #: Radius (m) of the pushers' round contact part (for the turn's pushing points).
+    pusher_radius: float = 0.0
 
     def axes(self) -> tuple[PushAxis, ...]:
         return push_axes(self.footprint, self.radius_of)
@@ -114,8 +121,8 @@ def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
         single = paper_leg(context, H_now, H_target, paper, goal, workspace, axes)
         if single is not None:
             return single, True
-    return plan_manoeuvre(goal, context.footprint, workspace, axes,
-                          context.plan_settings), False
+    return plan_with_turns(goal, context.footprint, workspace, axes,
+                           context.plan_settings), False
 
 
 def paper_leg(context, H_now, H_target, paper, goal, workspace, axes) -> Plan | None:
@@ -138,12 +145,14 @@ def leg_record(state: Manoeuvre, H_target: np.ndarray, time_s: float) -> LegReco
     y = leg.direction(state.plan.axes)
     H_goal = H_target if state.final else goal_homography(state.H_plan, leg.goal)
     origin = np.zeros(2)
+    shown = np.array([1.0, 0.0]) if leg.turn else y
     return LegRecord(
         direction=tuple(float(c) for c in y),
         goal_point=tuple(float(c) for c in apply_homography(H_goal, origin)),
-        goal_direction=tuple(float(c) for c in map_direction(H_goal, origin, y)),
+        goal_direction=tuple(float(c) for c in map_direction(H_goal, origin, shown)),
         length=leg.length,
         start_time=float(time_s),
+        turn=int(leg.turn),
     )
 
 
@@ -179,6 +188,8 @@ def goal_for(state: Manoeuvre, H_now: np.ndarray, H_target: np.ndarray,
     state = dataclasses.replace(state, progress=step.progress)
     if step.event == "leg done" or step.goal is None:
         return state, H_target, step.event
+    if state.leg.turn:
+        return state, goal_homography(state.H_plan, step.goal), step.event
     carrot = pursuit_pose(pose, step.goal, state.leg.direction(state.plan.axes))
     return state, goal_homography(state.H_plan, carrot), step.event
 
@@ -222,14 +233,21 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     choice of points (Secs. 4-5) for a motion direction ``only`` (None: the paper's own
     choice). ``m`` None: the first frame (plan, or the paper's leg when one forward leg along
     its face is the plan). ``stall``: the pushers gave up on this leg (replan). ``current_y``:
-    the motion direction pushed now. ``homing_ready``: the M selection is held for homing.
+    the motion direction pushed now (None during a turn in place). ``homing_ready``: the M
+    selection is held for homing.
 
-    Legs end where the object passes their end: the rest is planned again from there (the
-    plan may keep the face). A drift off the plan replans too, at most ``max_replans`` times
+    Legs end where the object passes their end: the plan's next leg follows when it starts
+    about there (:func:`on_next_leg`), else the rest is planned again from there (the plan
+    may keep the face). A drift off the plan replans too, at most ``max_replans`` times
     in all with the stalls. A replan that finds nothing on the way falls back to the paper's
     single leg from where the object is."""
     if m is None:
-        paper = select(H, H_t, None)
+        try:
+            paper = select(H, H_t, None)
+        except ValueError:  # G on its target: no direction to push in, a turn may do
+            paper = None
+        if paper is None and context.plan_settings.turn_room <= 0.0:
+            raise ValueError("the object's centre is on its target: no direction to push in")
         if context.sideways and paper.feasible:
             m = dataclasses.replace(Manoeuvre(), paper_leg=True)
             return AutoStep(m, "leg", selection=paper, new_face=True,
@@ -238,7 +256,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         if m.paper_leg:
             return AutoStep(m, "leg", selection=paper, new_face=True,
                             message="selected (one leg)")
-        if m.infeasible and paper.feasible:
+        if m.infeasible and paper is not None and paper.feasible:
             # No plan, but the paper's own leg meets its condition (42): that is left to
             # try (the prediction is the unicycle's, which pushers that also push sideways,
             # the arms' tips, outdo).
@@ -253,14 +271,29 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         return AutoStep(m, "wait")
     m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
     if event == "leg done" or (event == "drift" and m.replans < max_replans):
-        # A new leg starts where the last one ended, not where it was planned to end.
-        m = replan(context, m, H, H_t, t, counted=event == "drift")
-        same = (m.leg is not None and current_y is not None
+        if event == "leg done" and on_next_leg(m, H, context.follow_settings):
+            # The plan goes on: its next leg starts about where the object is.
+            m = dataclasses.replace(m, legs=m.legs + (leg_record(m, H_t, t),))
+        else:
+            m = replan(context, m, H, H_t, t, counted=event == "drift")
+        same = (m.leg is not None and not m.leg.turn and current_y is not None
                 and float(m.leg.direction(m.plan.axes) @ current_y) > 0.999)
         return _leg_step(context, select, m, H, H_t, t, new_face=not same)
     if goal is H_t and homing_ready:
         return AutoStep(m, "home")
     return AutoStep(m, "follow", goal=None if goal is H_t else goal)
+
+
+def on_next_leg(m: Manoeuvre, H: np.ndarray, settings: FollowSettings) -> bool:
+    """The object (homography ``H``) is within half the drift limits of the start of the
+    current leg of ``m`` (the one after a leg just done), so that leg can be driven as
+    planned. Replanning from a pose a little off instead makes a new shortest path, which
+    may begin with a switch back the way it came (Reeds-Shepp paths jump between shapes):
+    one leg after another of a few centimetres, each a face switch, and no progress."""
+    pose = rigid_pose(m.H_plan, H)
+    start = m.leg.poses[0]
+    return bool(math.hypot(*(pose[:2] - start[:2])) < 0.5 * settings.drift_distance
+                and abs(float(wrap_angle(pose[2] - start[2]))) < 0.5 * settings.drift_angle)
 
 
 def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> AutoStep:
@@ -272,6 +305,12 @@ def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> Au
         return AutoStep(m, "leg", selection=select(H, H_t, None), new_face=True,
                         message=f"no plan from here, one leg (replan {m.replans})")
     m, goal, _ = goal_for(m, H, H_t, context.follow_settings, t)
+    message = f"planned: {len(m.plan.legs)} legs" + (f" (replan {m.replans})"
+                                                     if m.replans else "")
+    if m.leg.turn:
+        turn = turn_selection(H, goal, context.footprint, m.leg.turn,
+                              pusher_radius=context.pusher_radius)
+        return AutoStep(m, "leg", selection=turn, goal=goal, new_face=True, message=message)
     leg_goal = H_t if m.final else goal_homography(m.H_plan, m.leg.goal)
     direction = m.leg.direction(m.plan.axes)
     home = select(H, leg_goal, direction)
@@ -279,8 +318,6 @@ def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> Au
     # takes over when the last leg homes on the target.
     track = dataclasses.replace(home, reference=np.zeros(2),
                                 sliding_radius=context.radius_of(direction))
-    message = f"planned: {len(m.plan.legs)} legs" + (f" (replan {m.replans})"
-                                                     if m.replans else "")
     homing = goal is H_t
     return AutoStep(m, "leg", selection=home if homing else track,
                     home=None if homing else home, goal=None if homing else goal,

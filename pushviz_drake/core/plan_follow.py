@@ -8,7 +8,8 @@ switch faces) the carrot runs on straight past it and the leg is done once the o
 passed the end (within ``leg_tolerance``, looser than the scenario's final tolerance, and
 ``drift_distance`` of it); the last leg ends at the target image itself. When the object
 is farther than ``drift_distance`` or ``drift_angle`` from the leg's path, the plan is made
-again from the current image.
+again from the current image. A turn in place aims at its end pose and is done when the yaw is
+within ``turn_tolerance`` of it.
 
 Poses are in the plan frame P (:mod:`pushviz_drake.core.planning`), measured through the
 object's homography only.
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
-from pushviz_drake.core.planning import Plan
+from pushviz_drake.core.planning import TURN_ARC, Plan
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,8 @@ class FollowSettings:
     home_distance: float = 0.3
     #: Weight (m per rad) of the heading in the distance to a path sample.
     heading_weight: float = 0.2
+    #: A turn in place is done within this yaw (rad) of its goal.
+    turn_tolerance: float = math.radians(2.0)
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,8 @@ def follow_step(plan: Plan, progress: Progress, pose: np.ndarray,
                 settings: FollowSettings) -> FollowStep:
     """The goal for this frame and the event, from the object's pose now (in P)."""
     leg = plan.legs[progress.leg]
+    if leg.turn:
+        return _turn_step(leg, progress, pose, settings)
     last = progress.leg == len(plan.legs) - 1
     index, d_pos, d_yaw = nearest_on_leg(leg, pose, progress.arc, settings.heading_weight)
     arc = max(progress.arc, float(leg.arc[index]))
@@ -106,3 +111,16 @@ def end_tangent(leg) -> np.ndarray:
     d = leg.poses[-1, :2] - leg.poses[k, :2]
     n = float(np.hypot(*d))
     return d / n if n > 1e-9 else np.zeros(2)
+
+
+def _turn_step(leg, progress: Progress, pose: np.ndarray, settings: FollowSettings) -> FollowStep:
+    """Following a turn in place: its goal is its end pose; it is done within
+    ``turn_tolerance`` of the goal's yaw (a turn is never the last leg) and drifts when G has
+    moved ``drift_distance`` off the pivot."""
+    error = abs(float(wrap_angle(leg.goal[2] - pose[2])))
+    arc = max(progress.arc, leg.length - TURN_ARC * error)
+    if error < settings.turn_tolerance:
+        return FollowStep(Progress(progress.leg + 1, 0.0), None, "leg done")
+    if math.hypot(*(pose[:2] - leg.goal[:2])) > settings.drift_distance:
+        return FollowStep(Progress(progress.leg, arc), None, "drift")
+    return FollowStep(Progress(progress.leg, arc), leg.goal.copy(), "follow")

@@ -37,8 +37,10 @@ from pushviz_drake.core.unicycle import pose_matrix
 
 #: Angle (rad) within which an inward face normal counts as opposite to an axis.
 OPPOSITE_TOL = math.radians(5.0)
-#: Sampling step (m) of a planned path when it is cut into legs and checked.
+#: Sampling step (m) of a planned path when it is cut into legs and checked, and (rad) of a
+#: turn in place.
 PATH_STEP = 0.01
+TURN_STEP = math.radians(2.0)
 #: How far (m) the target may seem to leave the workspace (the homographies' noise at the
 #: image's edge) before it counts as outside.
 TARGET_SLACK = 0.05
@@ -79,24 +81,45 @@ class PlanSettings:
     final_approach: float = 0.3
     #: Seed of OMPL's sampler (set before each search, see :func:`_seed_ompl`).
     seed: int = 1
+    #: Radius (m) of the disc about G a turn in place sweeps (the object and its robots,
+    #: :func:`~pushviz_drake.core.turning.turn_room_radius`); 0: no turns in place.
+    turn_room: float = 0.0
+
+
+#: A turn in place counts its length as the arc its pushing points travel at this distance
+#: (m) from G: the metres of path a turn of one radian is worth.
+TURN_ARC = 0.3
 
 
 @dataclass(frozen=True)
 class Leg:
     """One stretch of pushing along ``axis`` (index into the plan's axes), forwards (+y) or
-    backwards (-y, the opposite face): the sampled object poses (K, 3) in P, from the leg's
-    start to its goal, and their arc lengths (m, travelled by G)."""
+    backwards (-y, the opposite face), or a turn in place (``turn`` +1 counter-clockwise, -1
+    clockwise; :mod:`pushviz_drake.core.turning`): the sampled object poses (K, 3) in P,
+    from the leg's start to its goal, and their arc lengths (m travelled by G; for a turn,
+    ``TURN_ARC`` times the angle turned)."""
 
     axis: int
     forward: bool
     poses: np.ndarray
     arc: np.ndarray
+    turn: int = 0
 
     @classmethod
     def along(cls, axis: int, forward: bool, poses: np.ndarray) -> Leg:
         """The leg through ``poses``, its arc lengths measured along them."""
         arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
         return cls(axis=axis, forward=bool(forward), poses=poses, arc=arc)
+
+    @classmethod
+    def turning(cls, pose: np.ndarray, yaw: float) -> Leg:
+        """A turn in place from ``pose`` (in P) to heading ``yaw`` the short way round."""
+        delta = float(wrap_angle(yaw - pose[2]))
+        n = max(2, int(math.ceil(abs(delta) / TURN_STEP)) + 1)
+        poses = np.tile(np.asarray(pose, dtype=float), (n, 1))
+        poses[:, 2] = pose[2] + np.linspace(0.0, delta, n)
+        arc = TURN_ARC * np.abs(poses[:, 2] - pose[2])
+        return cls(axis=-1, forward=True, poses=poses, arc=arc, turn=1 if delta > 0 else -1)
 
     @property
     def goal(self) -> np.ndarray:
@@ -107,7 +130,10 @@ class Leg:
         return float(self.arc[-1])
 
     def direction(self, axes: tuple[PushAxis, ...]) -> np.ndarray:
-        """The motion direction of this leg in the object frame (the pushed face's normal)."""
+        """The motion direction of this leg in the object frame (the pushed face's normal;
+        zero for a turn)."""
+        if self.turn:
+            return np.zeros(2)
         y = axes[self.axis].y
         return np.asarray(y if self.forward else -y, dtype=float)
 
@@ -128,7 +154,7 @@ class Plan:
     @property
     def face_switches(self) -> int:
         return sum(1 for a, b in zip(self.legs, self.legs[1:], strict=False)
-                   if (a.axis, a.forward) != (b.axis, b.forward))
+                   if (a.axis, a.forward, a.turn) != (b.axis, b.forward, b.turn))
 
 
 def rigid_pose(H_from: np.ndarray, H_to: np.ndarray) -> np.ndarray:
@@ -203,6 +229,12 @@ class _Checker:
     def valid(self, pose) -> bool:
         return bool(self.violations(pose)[0] <= 1e-9)
 
+    def room_all_round(self, poses: np.ndarray) -> np.ndarray:
+        """(N,) True where the footprint grown by ``room`` fits (the pushers can go round)."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        grown = inflate_polygon(self.bare, self.room)
+        return _outside(grown, poses, self.region) - self.room_slack <= 1e-9
+
     def path_valid(self, poses: np.ndarray, axis: PushAxis) -> bool:
         """The path (N, 3) sampled densely along ``axis`` fits, pushers included."""
         if np.max(self.violations(poses)) > 1e-9:
@@ -215,8 +247,7 @@ class _Checker:
                 if np.max(_outside(behind, poses[at], self.region)) - self.room_slack > 1e-9:
                     return False
         turns = np.concatenate([[0], np.flatnonzero(np.diff(signs) != 0) + 1])
-        grown = inflate_polygon(self.bare, self.room)
-        return bool(np.max(_outside(grown, poses[turns], self.region)) - self.room_slack <= 1e-9)
+        return bool(np.all(self.room_all_round(poses[turns])))
 
 
 def motion_signs(poses: np.ndarray, axis: PushAxis) -> np.ndarray:
@@ -308,13 +339,49 @@ def final_approach(goal: np.ndarray, axis: PushAxis, sign: int, length: float) -
     return poses
 
 
-def _car_state(space, pose, axis: PushAxis):
-    s = space.allocState()
-    s.setX(float(pose[0]))
-    s.setY(float(pose[1]))
-    yaw = float(wrap_angle(pose[2] + axis.angle))
-    s.setYaw(yaw - 2.0 * math.pi if yaw >= math.pi else yaw)  # SO(2) bounds: [-pi, pi)
-    return s
+class CarSpace:
+    """OMPL's Reeds-Shepp state space (a Dubins one for an axis without an opposite face) of
+    G pushed along ``axis``, bounded by the workspace's box; poses are object poses in P
+    (the car's heading is the axis's direction)."""
+
+    def __init__(self, axis: PushAxis, workspace: np.ndarray):
+        from ompl import base as ob  # noqa: PLC0415
+
+        self.axis = axis
+        self.space = ob.ReedsSheppStateSpace(axis.radius) if axis.reversible else \
+            ob.DubinsStateSpace(axis.radius)
+        bounds = ob.RealVectorBounds(2)
+        lo, hi = workspace.min(axis=0), workspace.max(axis=0)
+        for i in range(2):
+            bounds.setLow(i, float(lo[i]))
+            bounds.setHigh(i, float(hi[i]))
+        self.space.setBounds(bounds)
+
+    def state(self, pose):
+        s = self.space.allocState()
+        s.setX(float(pose[0]))
+        s.setY(float(pose[1]))
+        yaw = float(wrap_angle(pose[2] + self.axis.angle))
+        s.setYaw(yaw - 2.0 * math.pi if yaw >= math.pi else yaw)  # SO(2) bounds: [-pi, pi)
+        return s
+
+    def pose(self, s) -> np.ndarray:
+        return np.array([s.getX(), s.getY(), wrap_angle(s.getYaw() - self.axis.angle)])
+
+    def distance(self, a, b) -> float:
+        """Length (m) of the shortest path between two states."""
+        return float(self.space.distance(a, b))
+
+    def sample(self, states) -> np.ndarray:
+        """Poses (N, 3) along the shortest paths through ``states``, ``PATH_STEP`` apart."""
+        out = [self.pose(states[0])]
+        tmp = self.space.allocState()
+        for s0, s1 in zip(states, states[1:], strict=False):
+            n = max(2, int(math.ceil(self.space.distance(s0, s1) / PATH_STEP)) + 1)
+            for k in range(1, n):
+                self.space.interpolate(s0, s1, k / (n - 1), tmp)
+                out.append(self.pose(tmp))
+        return np.array(out)
 
 
 def _seed_ompl(seed: int) -> None:
@@ -329,45 +396,23 @@ def _seed_ompl(seed: int) -> None:
 
 def _ompl_path(axis, start, goal, checker, workspace, settings, direct_only):
     """Sampled object poses (N, 3) of a valid path along ``axis``, or None."""
-    from ompl import base as ob  # noqa: PLC0415
     from ompl import geometric as og  # noqa: PLC0415
 
-    space = ob.ReedsSheppStateSpace(axis.radius) if axis.reversible else \
-        ob.DubinsStateSpace(axis.radius)
-    bounds = ob.RealVectorBounds(2)
-    lo, hi = workspace.min(axis=0), workspace.max(axis=0)
-    for i in range(2):
-        bounds.setLow(i, float(lo[i]))
-        bounds.setHigh(i, float(hi[i]))
-    space.setBounds(bounds)
-    a, b = _car_state(space, start, axis), _car_state(space, goal, axis)
-
-    def to_pose(s):
-        return np.array([s.getX(), s.getY(), wrap_angle(s.getYaw() - axis.angle)])
-
-    def sample(states):
-        out = [to_pose(states[0])]
-        for s0, s1 in zip(states, states[1:], strict=False):
-            n = max(2, int(math.ceil(space.distance(s0, s1) / PATH_STEP)) + 1)
-            tmp = space.allocState()
-            for k in range(1, n):
-                space.interpolate(s0, s1, k / (n - 1), tmp)
-                out.append(to_pose(tmp))
-        return np.array(out)
-
-    direct = sample([a, b])
+    car = CarSpace(axis, workspace)
+    a, b = car.state(start), car.state(goal)
+    direct = car.sample([a, b])
     if checker.path_valid(direct, axis):
         return direct
     if direct_only:
         return None
-    via = _one_stop_path(space, a, b, axis, checker, workspace, sample)
+    via = _one_stop_path(car, a, b, checker, workspace)
     if via is not None or settings.time_limit <= 0:
         return via
     _seed_ompl(settings.seed)
-    ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(lambda s: checker.valid(to_pose(s)))
+    ss = og.SimpleSetup(car.space)
+    ss.setStateValidityChecker(lambda s: checker.valid(car.pose(s)))
     ss.getSpaceInformation().setStateValidityCheckingResolution(
-        PATH_STEP / max(space.getMaximumExtent(), 1e-6)
+        PATH_STEP / max(car.space.getMaximumExtent(), 1e-6)
     )
     ss.setStartAndGoalStates(a, b)
     ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
@@ -376,8 +421,7 @@ def _ompl_path(axis, start, goal, checker, workspace, settings, direct_only):
     if not ss.solve(settings.time_limit) or not ss.haveExactSolutionPath():
         return None
     ss.simplifySolution(settings.time_limit)
-    path = ss.getSolutionPath()
-    poses = sample(list(path.getStates()))
+    poses = car.sample(list(ss.getSolutionPath().getStates()))
     return poses if checker.path_valid(poses, axis) else None
 
 
@@ -392,7 +436,7 @@ STOP_CHECKS = 12
 STOP_TRIES = 80
 
 
-def _one_stop_path(space, a, b, axis, checker, workspace, sample):
+def _one_stop_path(car: CarSpace, a, b, checker, workspace):
     """The cheapest valid path through one stop pose: the shortest Reeds-Shepp paths start ->
     stop -> goal over a grid of stops (valid poses in the workspace), tried in order of length;
     the cost is the length plus ``SWITCH_COST`` per face switch. None when none is valid."""
@@ -404,8 +448,8 @@ def _one_stop_path(space, a, b, axis, checker, workspace, sample):
     stops = grid[checker.violations(grid) <= 1e-9]
     scored = []
     for p in stops:
-        s = _car_state(space, p, axis)
-        scored.append((space.distance(a, s) + space.distance(s, b), s))
+        s = car.state(p)
+        scored.append((car.distance(a, s) + car.distance(s, b), s))
     scored.sort(key=lambda item: item[0])
     best, checks = None, 0
     for tries, (length, s) in enumerate(scored):
@@ -413,11 +457,11 @@ def _one_stop_path(space, a, b, axis, checker, workspace, sample):
             best is not None and (checks >= STOP_CHECKS or length >= best[0])
         ):
             break
-        poses = sample([a, s, b])
-        if not checker.path_valid(poses, axis):
+        poses = car.sample([a, s, b])
+        if not checker.path_valid(poses, car.axis):
             continue
         checks += 1
-        cost = length + SWITCH_COST * (len(_legs(poses, 0, axis, 0.0)) - 1)
+        cost = length + SWITCH_COST * (len(_legs(poses, 0, car.axis, 0.0)) - 1)
         if best is None or cost < best[0]:
             best = (cost, poses)
     return None if best is None else best[1]

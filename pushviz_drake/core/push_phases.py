@@ -164,12 +164,15 @@ def point_targets(
 ) -> tuple[ApproachTargets, ApproachTargets]:
     """Approach targets (:func:`approach_targets`) of the pushing points (P_L, P_R) of
     ``selection`` (a :class:`~pushviz_drake.core.selection.Selection`) for a pusher of
-    ``radius``, ``standoff`` behind the contact along the motion direction."""
+    ``radius``, ``standoff`` behind the contact along the direction each point is pushed in
+    (``Selection.push_directions``)."""
     return tuple(
-        approach_targets(point, normal, selection.y_O, radius=radius, standoff=standoff)
-        for point, normal in (
-            (selection.push.P_L, selection.normal_L),
-            (selection.push.P_R, selection.normal_R),
+        approach_targets(point, normal, direction, radius=radius, standoff=standoff)
+        for point, normal, direction in zip(
+            (selection.push.P_L, selection.push.P_R),
+            (selection.normal_L, selection.normal_R),
+            selection.push_directions,
+            strict=True,
         )
     )
 

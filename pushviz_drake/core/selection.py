@@ -72,6 +72,17 @@ class Selection:
     #: robots sliding along the face: D / mu, D the depth of G ahead of the reference along y
     #: (0 when the reference is G). See :func:`select_task`.
     sliding_radius: float = 0.0
+    #: A turn in place (:mod:`pushviz_drake.core.turning`): +1 counter-clockwise, -1
+    #: clockwise, with P_L and P_R on opposite faces; 0 for a push along ``y_O``.
+    turn: int = 0
+
+    @property
+    def push_directions(self) -> tuple[np.ndarray, np.ndarray]:
+        """The directions in which the robots at P_L and P_R push (object frame): ``y_O``
+        both, or for a turn each point's inward normal."""
+        if self.turn:
+            return self.normal_L, self.normal_R
+        return self.y_O, self.y_O
 
     @property
     def lever_arms(self) -> LeverArms:

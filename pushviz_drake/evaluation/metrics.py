@@ -151,8 +151,9 @@ def plan_metrics(result) -> dict:
     frame, image goal, planned length), face switches, replans, planning time, how far the
     pushers travelled off the object (repositioning: every frame not pushing, after the first
     push began), and the object's path over a bound valid for pushing any face
-    (:func:`multiface_bound` at the tightest turning radius any face allows, the friction
-    limit D / mu), from the start to where the object ended (as for the Dubins bound).
+    (:func:`multiface_bound` at the tightest turning radius used: the friction limit D / mu
+    of the face that allows the tightest, or 0 when the object turned in place, which leaves
+    |dp|), from the start to where the object ended (as for the Dubins bound).
     For ``paper`` runs the legs and the bound are absent (None) and the switches 0."""
     s = result.scenario
     phases = result.column("phase")
@@ -171,15 +172,18 @@ def plan_metrics(result) -> dict:
         return out
     legs = [dict(direction=list(r.direction), goal_point_px=list(r.goal_point),
                  goal_direction=list(r.goal_direction), length_m=r.length,
-                 start_time_s=r.start_time) for r in m.legs]
+                 start_time_s=r.start_time, turn=r.turn) for r in m.legs]
     switches = sum(1 for a, b in zip(m.legs, m.legs[1:], strict=False)
                    if float(np.dot(a.direction, b.direction)) < 0.999)
     out.update(legs=len(legs) or int(m.paper_leg), face_switches=switches, replans=m.replans,
                planning_time_s=m.planning_time, leg_records=legs)
-    # The tightest turn any face allows: the plan's smallest radius without its margin.
+    # The tightest turn used: the plan's smallest radius without its margin, or none (0)
+    # when the object turned in place.
     radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor
               if m.plan is not None else None)
-    if radius and len(m.legs):
+    if radius and any(r.turn for r in m.legs):
+        radius = 0.0
+    if radius is not None and len(m.legs):
         bound = multiface_bound(result.object_poses[0], result.object_poses[-1], radius)
         out["multiface_length_m"] = bound
         path = path_length(result.object_poses[:, :2])

@@ -29,6 +29,7 @@ from pushviz_drake.core.selection import (
     servo_geometry,
     turning_radius_of,
 )
+from pushviz_drake.core.turning import K_TURN, turn_command, turn_room_radius
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
@@ -88,6 +89,8 @@ class SelectorParams:
     image_size: tuple = (0, 0)
     plan_clearance: float = 0.0
     turn_radius_factor: float = 1.0
+    #: Plans may turn the object in place (pushers on opposite faces; not the arms).
+    turn_in_place: bool = False
     #: The servo's settings and the run's length, for the prediction of the paper's leg.
     servo: ServoParams | None = None
     duration: float = 0.0
@@ -112,6 +115,7 @@ class SelectorParams:
             image_size=(int(scenario.camera.width), int(scenario.camera.height)),
             plan_clearance=float(k.plan_clearance),
             turn_radius_factor=float(k.turn_radius_factor),
+            turn_in_place=bool(k.turn_in_place),
             servo=ServoParams.from_scenario(scenario),
             duration=float(scenario.duration),
         )
@@ -134,8 +138,9 @@ MIN_PLAN_RADIUS = 0.15
 def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerContext:
     """The auto planner's context: the workspace (the scenario's polygon, or the image, less
     the margin, in image-frame pixels), the turning radius of each push direction (the
-    friction limit D / mu of :func:`turning_radius_of` times ``turn_radius_factor``), and
-    the room the pushers need (their diameter plus ``plan_clearance``)."""
+    friction limit D / mu of :func:`turning_radius_of` times ``turn_radius_factor``), the
+    room the pushers need (their diameter plus ``plan_clearance``) and, for pushers that only
+    push forwards and ``turn_in_place``, the disc a turn in place sweeps."""
     w, h = params.image_size
     m = params.workspace_margin_px
     frame = np.array([[m, h - m], [w - m, h - m], [w - m, m], [m, m]], dtype=float)  # pixels
@@ -146,6 +151,7 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
         if len(region) < 3:
             raise ValueError("controller.workspace_px: the polygon does not overlap the image")
     footprint = np.asarray(footprint, dtype=float)
+    sideways = params.directions == "face_normal_centre"
 
     def radius_of(y):
         r = turning_radius_of(footprint, y, mu=params.mu, delta_gamma=params.delta_gamma,
@@ -154,9 +160,13 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
 
     return PlannerContext(
         footprint=footprint, workspace_px=region, radius_of=radius_of,
-        plan_settings=PlanSettings(room=2.0 * params.pusher_radius + params.plan_clearance),
+        plan_settings=PlanSettings(
+            room=2.0 * params.pusher_radius + params.plan_clearance,
+            turn_room=0.0 if sideways or not params.turn_in_place else turn_room_radius(
+                footprint, pusher_radius=params.pusher_radius)),
         follow_settings=FollowSettings(),
-        sideways=params.directions == "face_normal_centre",
+        sideways=sideways,
+        pusher_radius=params.pusher_radius,
         paper_path=None if params.servo is None else functools.partial(
             predicted_paper_path, servo=params.servo, duration=params.duration),
     )
@@ -222,6 +232,23 @@ class ServoParams:
             phi_tolerance=math.radians(k.phi_tolerance_deg),
             terminal_radius=float(k.terminal_radius_px),
         )
+
+
+def object_command(selection: Selection, H: np.ndarray, H_goal: np.ndarray, state,
+                   params: ServoParams) -> ObjectCommand:
+    """The servo's object command for ``selection`` towards the goal image ``H_goal`` (the
+    object now: ``H``; ``state``: the image state (6) for the selection): (24)-(25) with
+    (43)-(44) and the speed cap in the units of :class:`VisualServoController`, or for a turn
+    in place the turn law (v = 0, omega in rad/s)."""
+    if selection.turn:
+        omega, error = turn_command(H, H_goal, selection, max_speed=params.max_speed)
+        return ObjectCommand(0.0, omega, 0.0, K_TURN * error, False, 1.0)
+    arms, k = selection.lever_arms, 1.0 / params.speed_scale
+    return servo_command(
+        state, params.gains, r_left=k * arms.left, r_right=k * arms.right,
+        r_left_x=k * arms.left_x, r_right_x=k * arms.right_x,
+        max_speed=params.max_speed / params.speed_scale, terminal_radius=params.terminal_radius,
+    )
 
 
 class DirectionAndPointSelector(LeafSystem):
@@ -320,7 +347,8 @@ class DirectionAndPointSelector(LeafSystem):
             step = auto_step(
                 self._planner, self._select, status.manoeuvre, features.object_homography,
                 self._target.object_homography, context.get_time(), stall=stall,
-                current_y=None if status.selection is None else status.selection.y_O,
+                current_y=None if status.selection is None or status.selection.turn
+                else status.selection.y_O,
                 homing_ready=status.home is not None, max_replans=self._max_replans,
             )
         except (ContourError, ValueError) as e:
@@ -400,6 +428,10 @@ class VisualServoController(LeafSystem):
     back off, and ``max_speed`` (m/s) becomes ``max_speed / speed_scale``.
     - ``telemetry``: vector, see ``CONTROLLER_TELEMETRY``.
 
+    A turn selection (``Selection.turn``) is driven by the turn law instead
+    (:func:`~pushviz_drake.core.turning.turn_command`: v = 0, omega in rad/s of the object's
+    own plane from the yaw error to the goal).
+
     Stops (command zero, latched in state) when rho_bar < ``rho_tolerance`` (px) and
     |phi_bar| < ``phi_tolerance`` (rad).
     """
@@ -407,10 +439,8 @@ class VisualServoController(LeafSystem):
     def __init__(self, *, params: ServoParams, target_features: ImageFeatures):
         super().__init__()
         self._target = target_features
-        self._terminal_radius = params.terminal_radius
+        self._params = params
         self._gains = params.gains
-        self._speed_scale = params.speed_scale
-        self._max_speed_px = params.max_speed / self._speed_scale
         self._rho_tolerance = params.rho_tolerance
         self._phi_tolerance = params.phi_tolerance
         period = params.period
@@ -452,18 +482,8 @@ class VisualServoController(LeafSystem):
             return ServoOutput(active=False, converged=converged)
         goal = self._target.object_homography if status.goal is None else status.goal
         geometry = servo_geometry(features.object_homography, goal, selection)
-        arms = selection.lever_arms
-        k = 1.0 / self._speed_scale
-        command = servo_command(
-            geometry.state,
-            self._gains,
-            r_left=k * arms.left,
-            r_right=k * arms.right,
-            r_left_x=k * arms.left_x,
-            r_right_x=k * arms.right_x,
-            max_speed=self._max_speed_px,
-            terminal_radius=self._terminal_radius,
-        )
+        command = object_command(selection, features.object_homography, goal, geometry.state,
+                                 self._params)
         if converged:
             command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)
         g = self._gains

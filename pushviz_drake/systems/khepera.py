@@ -16,6 +16,7 @@ from pushviz_drake.core.approach import (
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
 from pushviz_drake.core.push_phases import provisional_role, targets_by_pusher
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
+from pushviz_drake.core.turning import turn_pusher_command
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.memo import declare_memo, memoized
 from pushviz_drake.systems.push_phases import PushPhaseAdapter, PushPhaseParams
@@ -150,6 +151,10 @@ class KheperaPusherAdapter(PushPhaseAdapter):
     contact sticks, the object then moves that much off y, which the unicycle model (7) does
     not know and which holds alpha_bar and phi_bar at a few degrees while rho_bar goes to zero.
     Aiming far ahead keeps each robot pushing along y within atan(e / aim_ahead).
+
+    A turn selection (``Selection.turn``: the points on opposite faces) is pushed by the turn
+    law instead: each robot drives its contact point round G at the servo's omega
+    (:func:`~pushviz_drake.core.turning.turn_pusher_command`).
     """
 
     def __init__(self, *, params: KheperaAdapterParams, footprint: np.ndarray):
@@ -189,6 +194,8 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         if role is None:
             role = provisional_role(np.array(self._positions(features)), targets, self._obstacle)
         if phase == Phase.PUSH:
+            if selection.turn:
+                return self._turn(features, context, selection, role)
             return self._push(features, context, selection, role)
         v, omega, arrived = [0.0, 0.0], [0.0, 0.0], [False, False]
         stepping = [False, False]
@@ -212,7 +219,6 @@ class KheperaPusherAdapter(PushPhaseAdapter):
                 position=position,
                 heading=heading,
                 targets=target,
-                y_O=selection.y_O,
                 obstacle=self._obstacle,
                 max_speed=p.approach_speed,
                 stepping_out=latched[robot],
@@ -227,15 +233,15 @@ class KheperaPusherAdapter(PushPhaseAdapter):
 
     def _retreat(self, features: ImageFeatures) -> PusherCommands:
         H_inv = invert_homography(features.object_homography)
-        v, arrived = [0.0, 0.0], [True, True]
+        v, omega, arrived = [0.0, 0.0], [0.0, 0.0], [True, True]
         for robot, pusher in enumerate(features.pushers):
             if pusher.valid:
                 position = apply_homography(H_inv, pusher.position)
                 heading = unmap_direction(features.object_homography, position, pusher.heading)
-                v[robot], _, arrived[robot] = retreat_command(
+                v[robot], omega[robot], arrived[robot] = retreat_command(
                     position, heading, self._obstacle, max_speed=self._params.approach_speed
                 )
-        return PusherCommands(tuple(v), (0.0, 0.0), tuple(arrived))
+        return PusherCommands(tuple(v), tuple(omega), tuple(arrived))
 
     @staticmethod
     def _positions(features: ImageFeatures) -> list[np.ndarray]:
@@ -286,6 +292,29 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         v, omega = [0.0, 0.0], [0.0, 0.0]
         v[role], omega[role] = speeds[0], w_L
         v[1 - role], omega[1 - role] = speeds[1], w_R
+        return PusherCommands(tuple(v), tuple(omega), (False, False))
+
+    def _turn(self, features: ImageFeatures, context, selection, role: int) -> PusherCommands:
+        """A turn in place: each robot drives its contact point round G
+        (:func:`~pushviz_drake.core.turning.turn_pusher_command`)."""
+        servo = self._servo.Eval(context)
+        if not servo.active or servo.converged:
+            return PusherCommands()
+        p = self._params
+        H = features.object_homography
+        H_inv = invert_homography(H)
+        v, omega = [0.0, 0.0], [0.0, 0.0]
+        sides = ((selection.push.P_L, selection.normal_L), (selection.push.P_R, selection.normal_R))
+        for which, robot in enumerate((role, 1 - role)):
+            pusher = features.pushers[robot]
+            if not pusher.valid:
+                continue
+            position = apply_homography(H_inv, pusher.position)
+            heading = unmap_direction(H, position, pusher.heading)
+            point, normal = sides[which]
+            v[robot], omega[robot] = turn_pusher_command(
+                position, heading, point - p.radius * normal, normal,
+                servo.command.omega, k_omega=p.k_omega, max_speed=p.max_speed)
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     # -- events and outputs ------------------------------------------------------------------

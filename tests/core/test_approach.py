@@ -74,6 +74,10 @@ def test_retreat_backs_out_of_the_grown_object_and_then_stops():
     # A pusher that has turned its back to the object drives forwards to get away.
     v, _, _ = retreat_command(touching, -facing_the_object, OBSTACLE, max_speed=0.1)
     assert v == 0.1
+    # A robot that was turning the object (heading along the face) turns on the spot before
+    # it drives out, rather than drag the object along the face.
+    v, omega, done = retreat_command(touching, np.array([0.0, 1.0]), OBSTACLE, max_speed=0.1)
+    assert v == 0.0 and omega != 0.0 and not done
     clear = np.array([-0.4 - RADIUS - 0.03 - 0.03, 0.1])
     assert retreat_command(clear, facing_the_object, OBSTACLE, max_speed=0.1) == (0.0, 0.0, True)
 
@@ -103,7 +107,7 @@ def test_travel_from_inside_the_grown_footprint_escapes_before_planning():
                                radius=0.065, standoff=0.12)
     command = approach_command(
         Phase.TRAVEL, position=np.array([0.1, 0.27]), heading=np.array([0.0, 1.0]),
-        targets=targets, y_O=np.array([0.0, 1.0]), obstacle=grown, max_speed=0.1)
+        targets=targets, obstacle=grown, max_speed=0.1)
     assert command == (0.1, 0.0, False, False)  # straight out, away from the box
 
 
@@ -154,7 +158,7 @@ def test_a_pusher_sent_out_keeps_stepping_out_until_it_has_left_the_waypoint_pol
         position = corner + np.array([0.008, depth])  # 8 mm in from the left edge
         return approach_command(
             Phase.TRAVEL, position=position, heading=heading, targets=targets,
-            y_O=np.array([0.0, -1.0]), obstacle=OBSTACLE, max_speed=0.1,
+            obstacle=OBSTACLE, max_speed=0.1,
             stepping_out=stepping_out)
 
     v, omega, arrived, stepping = command(WAYPOINT_TOLERANCE + 0.0002, False)

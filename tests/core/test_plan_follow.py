@@ -10,7 +10,7 @@ import pytest
 
 from pushviz_drake.core.manoeuvre import Manoeuvre, pursuit_pose, stall_value
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
-from pushviz_drake.core.planning import Leg, Plan, PushAxis
+from pushviz_drake.core.planning import TURN_ARC, Leg, Plan, PushAxis
 
 AXIS = PushAxis(y=np.array([0.0, 1.0]), radius=0.5, reversible=True)
 SETTINGS = FollowSettings()
@@ -88,3 +88,21 @@ def test_the_multiface_bound_is_the_longer_of_the_shift_and_the_turn():
     assert multiface_bound((0, 0, 0), (0.3, 0.4, 0.1), 0.5) == pytest.approx(0.5)  # the shift
     assert multiface_bound((0, 0, 0), (0.1, 0.0, math.pi), 0.5) == pytest.approx(0.5 * math.pi)
     assert multiface_bound((0, 0, 3.0), (0, 0, -3.0), 1.0) == pytest.approx(2 * math.pi - 6.0)
+
+
+def test_a_turn_in_place_aims_at_its_end_pose_and_ends_within_its_tolerance():
+    turn = Leg.turning(np.zeros(3), math.radians(90.0))
+    assert turn.turn == 1 and turn.length == pytest.approx(TURN_ARC * math.pi / 2)
+    plan = _plan(turn, _straight_leg(0.5))
+    step = follow_step(plan, Progress(), np.array([0.0, 0.0, math.radians(30.0)]), SETTINGS)
+    assert step.event == "follow"
+    np.testing.assert_allclose(step.goal, [0.0, 0.0, math.radians(90.0)])
+    # Progress is the angle turned, as arc: what the stall test watches.
+    assert step.progress.arc == pytest.approx(TURN_ARC * math.radians(30.0))
+    done = follow_step(plan, step.progress, np.array([0.01, 0.0, math.radians(89.0)]), SETTINGS)
+    assert done.event == "leg done" and done.progress == Progress(1, 0.0)
+    # G pushed off the pivot by more than the drift distance: plan again.
+    off = np.array([SETTINGS.drift_distance + 0.01, 0.0, math.radians(60.0)])
+    assert follow_step(plan, step.progress, off, SETTINGS).event == "drift"
+    # The short way round, clockwise.
+    assert Leg.turning(np.zeros(3), math.radians(-120.0)).turn == -1

@@ -20,6 +20,7 @@ from pushviz_drake.core.push_phases import (
     targets_by_pusher,
 )
 from pushviz_drake.core.stall import StallWindow
+from pushviz_drake.core.turning import turn_points, turn_selection
 
 LIMITS = dict(stall_window=4.0, stall_decrease=0.05, max_reselections=2, lost_timeout=2.0)
 SEEN = Frame(
@@ -187,7 +188,8 @@ def test_the_role_is_asked_for_until_it_can_be_told_and_then_kept():
 def _targets(standoff_L, standoff_R):
     def one(standoff):
         s = np.asarray(standoff, float)
-        return ApproachTargets(point=s, contact=s, standoff=s, normal=np.array([0.0, 1.0]))
+        return ApproachTargets(point=s, contact=s, standoff=s, normal=np.array([0.0, 1.0]),
+                               direction=np.array([0.0, 1.0]))
 
     return one(standoff_L), one(standoff_R)
 
@@ -222,7 +224,7 @@ def test_point_and_pusher_targets():
         push=SimpleNamespace(P_L=np.array([-0.1, -0.2]), P_R=np.array([0.1, -0.2])),
         normal_L=np.array([0.0, 1.0]),
         normal_R=np.array([0.0, 1.0]),
-        y_O=np.array([0.0, 2.0]),  # not unit: normalised
+        push_directions=(np.array([0.0, 2.0]), np.array([0.0, 2.0])),  # not unit: normalised
     )
     left, right = point_targets(selection, radius=0.05, standoff=0.1)
     np.testing.assert_allclose(left.contact, [-0.1, -0.25])
@@ -230,6 +232,20 @@ def test_point_and_pusher_targets():
     np.testing.assert_allclose(right.standoff, [0.1, -0.35])
     assert targets_by_pusher((left, right), 0) == (left, right)
     assert targets_by_pusher((left, right), 1) == (right, left)
+
+
+def test_turn_targets_stand_off_along_each_face_normal():
+    """A turn: P_L on the bottom face pushed up, P_R on the top face pushed down; each
+    standoff lies behind its own contact along its own push direction."""
+    box = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+    selection = turn_selection(np.eye(3), np.eye(3), box, 1, pusher_radius=0.05)
+    assert selection.turn == 1
+    points = turn_points(box, 1, pusher_radius=0.05)
+    left, right = point_targets(selection, radius=0.05, standoff=0.1)
+    np.testing.assert_allclose(left.contact, points.P1 - [0.0, 0.05])
+    np.testing.assert_allclose(left.standoff, points.P1 - [0.0, 0.15])
+    np.testing.assert_allclose(right.standoff, points.P2 + [0.0, 0.15])
+    np.testing.assert_allclose(right.direction, [0.0, -1.0])
 
 
 def test_a_stop_reason_outside_the_known_ones_is_refused():

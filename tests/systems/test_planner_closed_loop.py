@@ -1,6 +1,7 @@
 """The ``auto`` planner in the closed loop (projected: contact physics, exact image points):
-the paper's own task stays one leg, a task no plan reaches ends before the robots move, and a
-task beyond one forward leg parks through face switches."""
+the paper's own task stays one leg, a half turn parks by a turn in place, a task no plan
+reaches ends before the robots move, and a task beyond one forward leg parks through face
+switches."""
 
 from __future__ import annotations
 
@@ -23,6 +24,11 @@ NOT_MOVED_M = 1e-3
 #: The planned task below parks within the scenario's success tolerances by this time (s;
 #: measured: 167 s).
 PLANNED_DURATION = 300.0
+#: The half turn in place parks by this time (s; measured: 136 s), G staying this near (m) to
+#: its start while the object turns, which ends this near (deg) to the half turn.
+HALF_TURN_DURATION = 200.0
+TURN_DRIFT_M = 0.03
+TURN_END_DEG = 3.0
 
 
 def _fig12(mode="projected"):
@@ -48,11 +54,34 @@ def test_the_paper_task_under_auto_is_the_paper_single_leg():
 
 
 @pytest.mark.slow
-def test_a_half_turn_where_the_box_stands_is_infeasible_and_nothing_moves():
+def test_a_target_half_a_turn_behind_parks_by_a_turn_in_place():
+    # The box at the table's centre, its target the same place turned 180 deg: the robots on
+    # opposite faces turn it about G, then a straight push homes on the target.
+    scenario = _fig12()
+    scenario.controller.planner = "auto"
+    scenario.duration = HALF_TURN_DURATION
+    scenario.object.initial_pose = Pose2d(0.0, 0.0, 0.0)
+    scenario.object.target_pose = Pose2d(0.0, 0.0, 180.0)
+    result = run_scenario(scenario)
+    m = result.metrics
+    assert m["success"], (m["termination"], m["final_position_error_m"], m["final_yaw_error_deg"])
+    records = result.manoeuvre.legs
+    assert records[0].turn != 0 and all(r.turn == 0 for r in records[1:])
+    # While the object turns (until the next leg starts), G stays near the pivot.
+    during = result.times < records[1].start_time
+    drift = np.hypot(*(result.object_poses[during, :2] - result.object_poses[0, :2]).T)
+    assert np.max(drift) < TURN_DRIFT_M
+    turned = math.degrees(abs(result.object_poses[during, 2][-1] - result.object_poses[0, 2]))
+    assert abs(turned - 180.0) < TURN_END_DEG
+
+
+@pytest.mark.slow
+def test_a_half_turn_without_turns_in_place_is_infeasible_and_nothing_moves():
     # A 180 deg turn of the 0.8 x 0.4 m box on the spot, at the table's centre: no sequence
     # of single-face pushes with the pushers' room fits the 2 x 1.5 m table (core test).
     scenario = _fig12()
     scenario.controller.planner = "auto"
+    scenario.controller.turn_in_place = False
     scenario.object.initial_pose = Pose2d(0.0, 0.0, 0.0)
     scenario.object.target_pose = Pose2d(0.0, 0.0, 180.0)
     result = run_scenario(scenario)

@@ -1,0 +1,246 @@
+"""Plans with a turn in place: Reeds-Shepp legs to a pivot, a turn about G there, Reeds-Shepp
+legs on to the target.
+
+A turn in place (:mod:`pushviz_drake.core.turning`) changes the object's heading without
+moving G, where the disc it sweeps (``PlanSettings.turn_room``) lies inside the workspace and
+the pushers can go round the object before and after it (the footprint grown by ``room`` all
+round, as at a cusp). This is what a half turn on a small table needs: the single-face turning
+radius (0.54 m for G of a 0.8 x 0.4 m box) makes Reeds-Shepp paths between opposite headings
+longer than the table is wide.
+
+The search is over pivots on a grid of the workspace where the disc fits (and the object's
+pose now, and the start of the final straight push, when it fits there): for each, the
+shortest Reeds-Shepp paths (:class:`~pushviz_drake.core.planning.CarSpace`) from the start to
+the pivot and from the pivot to the target's final approach, over a set of headings at the
+pivot, priced as :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices its paths (length
+plus ``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per radian).
+Candidates are checked cheapest first with the same validity test as every other path.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from pushviz_drake.core.angles import wrap_angle
+from pushviz_drake.core.planning import (
+    PATH_STEP,
+    SWITCH_COST,
+    TURN_ARC,
+    CarSpace,
+    Leg,
+    NoPlanError,
+    Plan,
+    PlanSettings,
+    PushAxis,
+    _legs,
+    final_approach,
+    make_checker,
+    plan_manoeuvre,
+)
+
+#: Pivot grid spacing (m) and headings tried at a pivot.
+PIVOT_SPACING = 0.1
+PIVOT_HEADINGS = 16
+#: Candidates tried (cheapest first) at most, and checked once one valid plan is known.
+PIVOT_TRIES = 60
+PIVOT_CHECKS = 6
+#: Turns smaller than this (rad) are not worth the two face switches.
+MIN_TURN = math.radians(10.0)
+#: Points tried on each final push's line (``PIVOT_SPACING`` apart, see :func:`line_points`).
+LINE_POINTS = 12
+
+
+def legs_cost(legs) -> float:
+    """The price of a plan's legs: their lengths plus ``SWITCH_COST`` per face switch."""
+    switches = sum(1 for a, b in zip(legs, legs[1:], strict=False)
+                   if (a.axis, a.forward, a.turn) != (b.axis, b.forward, b.turn))
+    return sum(leg.length for leg in legs) + SWITCH_COST * switches
+
+
+def plan_with_turns(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
+                    axes: tuple[PushAxis, ...], settings: PlanSettings) -> Plan:
+    """The cheaper of :func:`~pushviz_drake.core.planning.plan_manoeuvre`'s plan and the best
+    plan with one turn in place (none when ``settings.turn_room`` is 0). Raises NoPlanError
+    when neither exists."""
+    t0 = time.perf_counter()
+    try:
+        plain = plan_manoeuvre(goal, footprint, workspace, axes, settings)
+    except NoPlanError as e:
+        plain, reason = None, str(e)
+    turned = None
+    if settings.turn_room > 0.0:
+        checker = make_checker(footprint, workspace, settings.room, np.zeros(3), goal)
+        turned = _turn_legs(np.asarray(goal, dtype=float), checker, workspace, axes, settings)
+    if turned is None or (plain is not None and legs_cost(plain.legs) <= legs_cost(turned)):
+        if plain is None:
+            raise NoPlanError(reason + (" (nor with a turn in place)"
+                                        if settings.turn_room > 0.0 else ""))
+        return Plan(legs=plain.legs, axes=plain.axes, goal=plain.goal, direct=plain.direct,
+                    planning_time=time.perf_counter() - t0)
+    return Plan(legs=tuple(turned), axes=tuple(axes), goal=np.asarray(goal, dtype=float),
+                direct=False, planning_time=time.perf_counter() - t0)
+
+
+def pivot_points(workspace: np.ndarray, radius: float, extra=()) -> np.ndarray:
+    """(K, 2) grid points (``PIVOT_SPACING``) of the convex CCW ``workspace`` with the disc of
+    ``radius`` about them inside it, and those of ``extra`` points that qualify."""
+    region = np.asarray(workspace, dtype=float)
+    lo, hi = region.min(axis=0), region.max(axis=0)
+    xs = np.arange(lo[0] + PIVOT_SPACING / 2, hi[0], PIVOT_SPACING)
+    ys = np.arange(lo[1] + PIVOT_SPACING / 2, hi[1], PIVOT_SPACING)
+    grid = np.array(np.meshgrid(xs, ys, indexing="ij")).reshape(2, -1).T
+    return _fits(region, radius, np.vstack([np.asarray(extra, dtype=float).reshape(-1, 2),
+                                            grid]))
+
+
+def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
+    """Those of ``points`` (K, 2) with the disc of ``radius`` about them inside the convex
+    CCW ``workspace``."""
+    region = np.asarray(workspace, dtype=float)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    edges = np.roll(region, -1, axis=0) - region
+    inward = np.column_stack([-edges[:, 1], edges[:, 0]])
+    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+    depth = np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :], inward),
+                   axis=1)
+    return points[depth >= radius]
+
+
+def _turn_legs(goal, checker, workspace, axes, settings: PlanSettings):
+    """The cheapest valid legs found with one turn (start -> pivot -> turn -> target) or two
+    (turn, straight push, turn, final push), or None."""
+    approaches = [(index, axis, sign, final_approach(goal, axis, sign, settings.final_approach))
+                  for index, axis in enumerate(axes)
+                  for sign in ((1, -1) if axis.reversible else (1,))]
+    found = [legs for legs in (
+        _one_turn(goal, checker, workspace, axes, settings, approaches),
+        _two_turns(checker, workspace, axes, settings, approaches, goal)) if legs is not None]
+    return min(found, key=legs_cost) if found else None
+
+
+def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goal):
+    """Turn on the spot towards a point behind the target on its final push's line, push
+    straight there (along either axis, forwards or backwards), turn to the target's heading,
+    push straight onto the target: the cheapest such plan whose parts all fit, or None. Needs
+    the turn's disc at the start and at that point (:func:`line_points`)."""
+    if len(_fits(workspace, settings.turn_room, [[0.0, 0.0]])) == 0:
+        return None
+    best = None
+    for b_index, b_axis, b_sign, _ in approaches:
+        for final in line_points(goal, b_axis, b_sign, workspace, settings):
+            c = final[0]
+            if math.hypot(c[0], c[1]) < settings.min_leg:
+                continue
+            bearing = math.atan2(c[1], c[0])
+            for index, axis in enumerate(axes):
+                for sign in (1, -1) if axis.reversible else (1,):
+                    yaw = float(wrap_angle(bearing - axis.angle - (0.0 if sign > 0 else math.pi)))
+                    if abs(yaw) < MIN_TURN or abs(float(wrap_angle(c[2] - yaw))) < MIN_TURN:
+                        continue
+                    line = _straight(np.zeros(3), c[:2], yaw)
+                    if not (np.all(checker.room_all_round(np.array([line[0], line[-1], c])))
+                            and checker.path_valid(line, axis)
+                            and checker.path_valid(final, b_axis)):
+                        continue
+                    legs = [Leg.turning(np.zeros(3), yaw), Leg.along(index, sign > 0, line),
+                            Leg.turning(line[-1], c[2]), Leg.along(b_index, b_sign > 0, final)]
+                    if best is None or legs_cost(legs) < legs_cost(best):
+                        best = legs
+    return best
+
+
+def line_points(goal, axis: PushAxis, sign: int, workspace, settings: PlanSettings):
+    """Final pushes onto ``goal`` along ``sign`` times ``axis`` from points ``PIVOT_SPACING``
+    apart, ``final_approach`` and more behind it, whose start has the turn's disc inside the
+    workspace: a turn there to the target's heading leaves a straight push onto it."""
+    out = []
+    for k in range(LINE_POINTS):
+        final = final_approach(goal, axis, sign, settings.final_approach + k * PIVOT_SPACING)
+        if len(_fits(workspace, settings.turn_room, [final[0, :2]])):
+            out.append(final)
+    return out
+
+
+def _straight(a: np.ndarray, b: np.ndarray, yaw: float) -> np.ndarray:
+    """Poses (K, 3) from position ``a`` to ``b`` at heading ``yaw``, ``PATH_STEP`` apart."""
+    n = max(2, int(math.ceil(math.hypot(*(b - a[:2])) / PATH_STEP)) + 1)
+    return np.column_stack([np.linspace(a[0], b[0], n), np.linspace(a[1], b[1], n),
+                            np.full(n, yaw)])
+
+
+def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches):
+    """The cheapest valid legs start -> pivot -> turn -> target found, or None."""
+    on_lines = [final[0, :2] for index, axis, sign, _ in approaches
+                for final in line_points(goal, axis, sign, workspace, settings)]
+    pivots = pivot_points(workspace, settings.turn_room, extra=[[0.0, 0.0], *on_lines])
+    if len(pivots) == 0:
+        return None
+    headings = np.concatenate([np.linspace(-math.pi, math.pi, PIVOT_HEADINGS, endpoint=False),
+                               [0.0], [a[3][0, 2] for a in approaches]])
+    cars = [CarSpace(axis, workspace) for axis in axes]
+    start = [car.state(np.zeros(3)) for car in cars]
+    n_p, n_h = len(pivots), len(headings)
+    # Cheapest way in (over the axes) and out (over the final approaches) per pivot, heading.
+    into = np.full((n_p, n_h), np.inf)
+    into_axis = np.zeros((n_p, n_h), dtype=int)
+    out = np.full((n_p, n_h), np.inf)
+    out_choice = np.zeros((n_p, n_h), dtype=int)
+    for i, c in enumerate(pivots):
+        for j, yaw in enumerate(headings):
+            pose = (c[0], c[1], yaw)
+            for k, car in enumerate(cars):
+                d = car.distance(start[k], car.state(pose))
+                if d > 1e-9 and d < settings.min_leg:
+                    continue  # a stub of a leg: the pivot at the start itself covers it
+                d = 0.0 if d <= 1e-9 else d + SWITCH_COST
+                if d < into[i, j]:
+                    into[i, j], into_axis[i, j] = d, k
+            for m, (index, _, _, approach) in enumerate(approaches):
+                car = cars[index]
+                d = car.distance(car.state(pose), car.state(approach[0]))
+                if d < out[i, j]:
+                    out[i, j], out_choice[i, j] = d, m
+    dyaw = np.abs(wrap_angle(headings[None, :] - headings[:, None]))
+    turn = np.where(dyaw >= MIN_TURN, TURN_ARC * dyaw + SWITCH_COST, np.inf)
+    total = into[:, :, None] + turn[None, :, :] + out[:, None, :]
+    order = np.argsort(total, axis=None)
+    best, checks = None, 0
+    for flat in order[:PIVOT_TRIES]:
+        i, j1, j2 = np.unravel_index(flat, total.shape)
+        if not np.isfinite(total[i, j1, j2]) or (
+                best is not None and (checks >= PIVOT_CHECKS or total[i, j1, j2] >= best[0])):
+            break
+        legs = _candidate(pivots[i], headings[j1], headings[j2], into_axis[i, j1],
+                          approaches[out_choice[i, j2]], cars, start, checker, settings)
+        if legs is None:
+            continue
+        checks += 1
+        cost = legs_cost(legs)
+        if best is None or cost < best[0]:
+            best = (cost, legs)
+    return None if best is None else best[1]
+
+
+def _candidate(c, yaw_in, yaw_out, axis_in, approach, cars, start, checker, settings):
+    """The legs through the pivot ``c`` turning from ``yaw_in`` to ``yaw_out``, or None when
+    any part does not fit."""
+    inside, outside = np.array([c[0], c[1], yaw_in]), np.array([c[0], c[1], yaw_out])
+    if not np.all(checker.room_all_round(np.array([inside, outside]))):
+        return None
+    legs: list[Leg] = []
+    car = cars[axis_in]
+    if np.hypot(*c) > 1e-9 or abs(wrap_angle(yaw_in)) > 1e-9:
+        poses = car.sample([start[axis_in], car.state(inside)])
+        if not checker.path_valid(poses, car.axis):
+            return None
+        legs += _legs(poses, int(axis_in), car.axis, settings.min_leg)
+    legs.append(Leg.turning(inside, yaw_out))
+    index, axis, _, final = approach
+    car = cars[index]
+    poses = np.vstack([car.sample([car.state(outside), car.state(final[0])]), final[1:]])
+    if not checker.path_valid(poses, axis):
+        return None
+    return legs + _legs(poses, index, axis, settings.min_leg)

@@ -1,0 +1,188 @@
+"""Turning the object in place: the two pushers on opposite faces, a couple about G.
+
+One face pushed by two robots turns the object no tighter than D / mu (the friction at the
+face must supply the floor's lateral force, see ``select_task``), which on a 0.4 m deep box is
+0.54 m for G. The *turn* primitive instead puts one robot on each of two opposite parallel
+faces, at the ends that give the same sense of torque (points P1 on the face whose inward
+normal is n, P2 on the opposite face, inward normal -n). Each robot drives its contact point
+along the circle about G that the point describes when the object turns about G at omega:
+the velocity omega z x r_i of that body point. Both contacts then move as points of one rigid
+body turning about G, so they stick (no sliding along the faces) and the object can only turn
+about G; the floor's friction on a uniform-pressure footprint resists that turn with a pure
+moment, which the two pushes balance with equal and opposite normal forces, a couple (zero net
+force, so nothing pushes G aside). Where the robots lag or lead, each also steers back onto
+its contact position (gain ``k_track``). The achievable turning radius of G is zero; what a
+turn needs is room: the footprint swept about G and the robots beside it
+(:func:`turn_room_radius`).
+
+The turn rate is set from the yaw error to the goal measured through the object's
+homographies only (the rigid part of H_now^-1 H_goal: the object's own metric frame, no camera
+model), saturated so that no robot exceeds its speed cap.
+
+An object without a pair of parallel faces (a triangle, say) has no turn primitive.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pushviz_drake.core.angles import motion_frame_axes, signed_angle
+from pushviz_drake.core.polygon import face_normals
+from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints
+from pushviz_drake.core.selection import Selection, image_state_for
+
+#: Angle (rad) within which two inward face normals count as opposite.
+PARALLEL_TOL = math.radians(5.0)
+#: Distance (m) kept between a robot's contact point and the end of its face.
+TURN_EDGE_MARGIN = 0.08
+#: Clearance (m) beyond the swept footprint and robots that a turn keeps free.
+TURN_CLEARANCE = 0.02
+#: Gain (1/s) of the turn rate on the yaw error, before the speed cap.
+K_TURN = 1.0
+#: Gain (1/s) with which a turning robot steers back onto its contact position.
+K_TRACK = 1.0
+#: Fraction of the robots' speed cap the turn rate uses (the rest is for steering back onto
+#: the contacts, and for the robots' centres lying a radius beyond the pushing points).
+TURN_SPEED_FRACTION = 0.8
+#: Gap (m) to its contact below which a turning robot is not driven towards the face.
+TURN_DEADBAND = 0.005
+
+
+@dataclass(frozen=True)
+class TurnPoints:
+    """The pushing points of a turn in the object frame O (metres): ``P1`` and ``P2`` on two
+    opposite faces, with those faces' inward normals ``n1`` and ``n2``; ``sense`` +1 turns
+    the object counter-clockwise, -1 clockwise."""
+
+    P1: np.ndarray
+    P2: np.ndarray
+    n1: np.ndarray
+    n2: np.ndarray
+    sense: int
+
+    @property
+    def normals(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.n1, self.n2
+
+
+def _cross(a, b) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def turn_points(footprint: np.ndarray, sense: int, *, pusher_radius: float) -> TurnPoints | None:
+    """The turn's pushing points for the sense ``sense`` (+1: CCW): over the pairs of opposite
+    parallel faces, the points (``TURN_EDGE_MARGIN`` inside each face's ends) whose smaller
+    torque arm about G for that sense is largest. None when no pair of faces gives both
+    pushes that sense (no parallel faces, or faces too short)."""
+    poly = np.asarray(footprint, dtype=float)
+    normals = face_normals(poly)
+    n_edges = len(poly)
+    best = None
+    for i in range(n_edges):
+        for j in range(n_edges):
+            if i == j or float(normals[i] @ -normals[j]) < math.cos(PARALLEL_TOL):
+                continue
+            arms = []
+            for k in (i, j):
+                n = normals[k]
+                a, b = poly[k], poly[(k + 1) % n_edges]
+                length = float(np.linalg.norm(b - a))
+                if length <= 2.0 * TURN_EDGE_MARGIN:
+                    break
+                ends = [a + (b - a) * u for u in (TURN_EDGE_MARGIN / length,
+                                                   1.0 - TURN_EDGE_MARGIN / length)]
+                # Torque about G of a unit push along n at P: (P x n)_z.
+                arm, point = max(((sense * _cross(p, n), p) for p in ends), key=lambda c: c[0])
+                arms.append((arm, point, n))
+            if len(arms) < 2 or min(arms[0][0], arms[1][0]) <= 0.0:
+                continue
+            score = min(arms[0][0], arms[1][0])
+            if best is None or score > best[0]:
+                best = (score, arms[0], arms[1])
+    if best is None:
+        return None
+    (_, P1, n1), (_, P2, n2) = best[1], best[2]
+    return TurnPoints(P1=P1.copy(), P2=P2.copy(), n1=n1.copy(), n2=n2.copy(), sense=int(sense))
+
+
+def turn_selection(H: np.ndarray, H_goal: np.ndarray, footprint: np.ndarray, sense: int, *,
+                   pusher_radius: float) -> Selection:
+    """The selection of a turn in place of sense ``sense`` (+1: CCW) towards the goal image
+    ``H_goal``: P_L and P_R the turn's points (:func:`turn_points`), y_O the push direction
+    at P_L, G the reference point. Raises NoPushingRegionError when the object has no turn."""
+    points = turn_points(footprint, sense, pusher_radius=pusher_radius)
+    if points is None:
+        raise NoPushingRegionError("the object has no pair of parallel faces to turn it by")
+    y_O = points.n1
+    x_axis, _ = motion_frame_axes(y_O)
+    nan = math.nan
+    push = PushPoints(
+        P_L=points.P1, P_R=points.P2, gamma_L=nan, gamma_R=nan, gamma_min=nan, gamma_max=nan,
+        r_L=points.P1, r_R=points.P2, r_L_x=float(points.P1 @ x_axis),
+        r_L_y=float(points.P1 @ y_O), r_R_x=float(points.P2 @ x_axis),
+        r_R_y=float(points.P2 @ y_O), beta_max=nan,
+    )
+    state, _, _ = image_state_for(H, H_goal, y_O)
+    return Selection(y_O=y_O, push=push, normal_L=points.n1, normal_R=points.n2, state=state,
+                     alpha_optimal=nan, feasible=True, searched=False, turn=int(sense))
+
+
+def turn_room_radius(footprint: np.ndarray, *, pusher_radius: float) -> float:
+    """Radius (m) of the disc about G a turn sweeps: the footprint's farthest vertex or the
+    robots' rims at their contact positions, whichever reaches farther, plus
+    ``TURN_CLEARANCE``. 0 when the object has no turn."""
+    poly = np.asarray(footprint, dtype=float)
+    points = turn_points(poly, 1, pusher_radius=pusher_radius)
+    if points is None:
+        return 0.0
+    reach = max(float(np.max(np.linalg.norm(poly, axis=1))),
+                *(float(np.linalg.norm(p - pusher_radius * n)) + pusher_radius
+                  for p, n in zip((points.P1, points.P2), points.normals, strict=True)))
+    return reach + TURN_CLEARANCE
+
+
+def turn_rate(yaw_error: float, *, max_rate: float, k_turn: float = K_TURN) -> float:
+    """The object's turn rate (rad/s) for a yaw error (rad) to the goal: k_turn times it,
+    clipped to +-``max_rate``."""
+    return float(np.clip(k_turn * yaw_error, -max_rate, max_rate))
+
+
+def turn_command(H: np.ndarray, H_goal: np.ndarray, selection: Selection, *,
+                 max_speed: float) -> tuple[float, float]:
+    """(omega, yaw error) of a turn: the yaw error (rad) from the object now (homography
+    ``H``) to the goal image (``H_goal``), the rigid part of H^-1 H_goal, and the turn rate
+    (rad/s) :func:`turn_rate` gives it, capped so that the pushing point farther from G moves
+    at ``TURN_SPEED_FRACTION`` of ``max_speed`` (m/s)."""
+    M = np.linalg.solve(np.asarray(H, dtype=float), np.asarray(H_goal, dtype=float))
+    error = math.atan2(M[1, 0] - M[0, 1], M[0, 0] + M[1, 1])
+    lever = max(float(np.linalg.norm(selection.push.P_L)),
+                float(np.linalg.norm(selection.push.P_R)))
+    return turn_rate(error, max_rate=TURN_SPEED_FRACTION * max_speed / lever), error
+
+
+def turn_pusher_command(position, heading, contact, normal, omega: float, *, k_omega: float,
+                        max_speed: float, k_track: float = K_TRACK) -> tuple[float, float]:
+    """(v, omega_robot) of a differential-drive robot turning the object at ``omega`` (rad/s)
+    about G from its ``contact`` position (its centre while touching the face whose inward
+    normal is ``normal``); all vectors in the object frame O (m), ``heading`` a unit vector.
+
+    Its wanted velocity is that of the body point at ``contact``, omega z x contact, plus
+    ``k_track`` times its offset from the contact (along the face, and into the face beyond
+    ``TURN_DEADBAND``, never away from it). The robot drives at that velocity's component
+    along its heading (forwards only, capped at ``max_speed``) and turns at omega (the wanted
+    direction is fixed in O, which turns at omega) plus ``k_omega`` times its heading error."""
+    contact = np.asarray(contact, dtype=float)
+    normal = np.asarray(normal, dtype=float)
+    heading = np.asarray(heading, dtype=float)
+    offset = contact - np.asarray(position, dtype=float)
+    into = float(offset @ normal)
+    along = offset - into * normal
+    wanted = omega * np.array([-contact[1], contact[0]]) + k_track * (
+        along + max(into - TURN_DEADBAND, 0.0) * normal)
+    if float(np.linalg.norm(wanted)) < 1e-9:
+        return 0.0, 0.0
+    v = float(np.clip(wanted @ heading, 0.0, max_speed))
+    return v, omega + k_omega * float(signed_angle(heading, wanted))

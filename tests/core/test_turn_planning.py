@@ -1,0 +1,83 @@
+"""Plans with a turn in place (core.turn_planning): where the single-face car cannot turn round,
+one turn about G inside the workspace does, and every pose stays inside with its room."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pushviz_drake.core.angles import wrap_angle
+from pushviz_drake.core.planning import (
+    NoPlanError,
+    PlanSettings,
+    make_checker,
+    plan_manoeuvre,
+    push_axes,
+)
+from pushviz_drake.core.turn_planning import legs_cost, pivot_points, plan_with_turns
+from pushviz_drake.core.turning import turn_room_radius
+
+BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+#: A table 1.8 x 1.4 m: too small for the single-face car to turn the box round.
+TABLE = np.array([[-0.9, -0.7], [0.9, -0.7], [0.9, 0.7], [-0.9, 0.7]])
+ROOM = 0.15
+TURN_ROOM = turn_room_radius(BOX, pusher_radius=0.065)
+AXES = push_axes(BOX, lambda y: 0.68 if abs(y[1]) > 0.5 else 1.2)
+#: How near (m, rad) a plan's last pose must be to the goal.
+GOAL_TOL = 1e-6
+
+
+def _settings(turns: bool) -> PlanSettings:
+    return PlanSettings(room=ROOM, turn_room=TURN_ROOM if turns else 0.0)
+
+
+def test_pivots_leave_the_whole_disc_inside_the_workspace():
+    pivots = pivot_points(TABLE, 0.5, extra=[[0.0, 0.0], [0.7, 0.0]])
+    assert len(pivots) > 0
+    assert np.all(np.abs(pivots[:, 0]) <= 0.9 - 0.5 + 1e-12)
+    assert np.all(np.abs(pivots[:, 1]) <= 0.7 - 0.5 + 1e-12)
+    assert any(np.allclose(p, [0.0, 0.0]) for p in pivots)  # an extra point that fits
+    assert not any(np.allclose(p, [0.7, 0.0]) for p in pivots)  # and one that does not
+
+
+def test_a_half_turn_on_the_spot_needs_the_turn_and_stays_inside():
+    goal = np.array([0.0, 0.0, math.pi])
+    with pytest.raises(NoPlanError):
+        plan_manoeuvre(goal, BOX, TABLE, AXES, _settings(False))
+    plan = plan_with_turns(goal, BOX, TABLE, AXES, _settings(True))
+    turns = [leg for leg in plan.legs if leg.turn]
+    assert len(turns) == 1
+    turn = turns[0]
+    # The turn keeps G still, turns the object by a half turn (either way round), and its
+    # disc lies inside the table.
+    assert np.ptp(turn.poses[:, 0]) == 0.0 and np.ptp(turn.poses[:, 1]) == 0.0
+    assert abs(abs(turn.poses[-1, 2] - turn.poses[0, 2]) - math.pi) < math.radians(25.0)
+    x, y = turn.poses[0, :2]
+    assert abs(x) <= 0.9 - TURN_ROOM + 1e-9 and abs(y) <= 0.7 - TURN_ROOM + 1e-9
+    # The legs join up and end on the goal; every pose keeps the box on the table.
+    for a, b in zip(plan.legs, plan.legs[1:], strict=False):
+        assert np.allclose(a.goal[:2], b.poses[0, :2], atol=0.02)
+    assert np.allclose(plan.legs[-1].goal[:2], goal[:2], atol=GOAL_TOL)
+    assert abs(wrap_angle(plan.legs[-1].goal[2] - goal[2])) < GOAL_TOL
+    checker = make_checker(BOX, TABLE, ROOM, np.zeros(3), goal)
+    for leg in plan.legs:
+        assert np.max(checker.violations(leg.poses)) <= 1e-9
+    assert not plan.legs[-1].turn  # the last leg is the straight push onto the target
+
+
+def test_a_turn_is_only_taken_when_it_is_cheaper():
+    # A short push straight ahead: no turn.
+    goal = np.array([0.0, 0.3, 0.0])
+    plan = plan_with_turns(goal, BOX, TABLE, AXES, _settings(True))
+    assert not any(leg.turn for leg in plan.legs)
+    assert legs_cost(plan.legs) == pytest.approx(
+        legs_cost(plan_manoeuvre(goal, BOX, TABLE, AXES, _settings(False)).legs))
+
+
+def test_a_table_too_small_for_the_disc_has_no_turn():
+    small = np.array([[-0.6, -0.4], [0.6, -0.4], [0.6, 0.4], [-0.6, 0.4]])
+    assert len(pivot_points(small, TURN_ROOM)) == 0
+    with pytest.raises(NoPlanError, match="nor with a turn in place"):
+        plan_with_turns(np.array([0.0, 0.0, math.pi]), BOX, small, AXES, _settings(True))
