@@ -212,8 +212,8 @@ def _auto_run(scenario, footprint, features, start, target, first):
     from pushviz_drake.core.image_state import lyapunov_value  # noqa: PLC0415
     from pushviz_drake.core.manoeuvre import auto_step, stall_value  # noqa: PLC0415
     from pushviz_drake.core.push_phases import after_stall  # noqa: PLC0415
-    from pushviz_drake.core.stall import stall_step  # noqa: PLC0415
     from pushviz_drake.core.selection import image_state_for  # noqa: PLC0415
+    from pushviz_drake.core.stall import stall_step  # noqa: PLC0415
     from pushviz_drake.core.unicycle import unicycle_arc  # noqa: PLC0415
     from pushviz_drake.robots import robot_kind  # noqa: PLC0415
     from pushviz_drake.station import table_outline_px  # noqa: PLC0415
@@ -281,7 +281,8 @@ def _auto_run(scenario, footprint, features, start, target, first):
         remaining = stall_value(m, goal is None)
         window, stalled = stall_step(
             window, t, lyapunov_value(state, **gains) if remaining is None else remaining,
-            duration=k.stall_window, min_decrease=k.stall_decrease)
+            duration=k.stall_window, min_decrease=k.stall_decrease,
+            kind=int(remaining is not None))
         if selection.turn:  # in place, about G
             pose = np.array([pose[0], pose[1], pose[2] + command.omega * dt])
             continue

@@ -212,8 +212,10 @@ class _Checker:
     """Where the object and its pushers fit. Every pose: the footprint inside the workspace.
     Along a path, by the direction of motion: also the strip ``room`` deep behind the pushed
     face (where the pushers are), and at the start and at every cusp (where the pushers go
-    round the object to the other face) the footprint grown by ``room`` all round. Each test
-    allows what the start or the target already intrude (``*_slack``)."""
+    round the object to the other face) the footprint grown by ``room`` all round. The object
+    and the room all round may intrude as far as the start or the target already do
+    (``*_slack``); the strip behind a pushed face only as far as the object itself does: a
+    face whose pushers would stand beyond the edge is not pushed."""
 
     bare: np.ndarray
     room: float
@@ -244,7 +246,7 @@ class _Checker:
             at = np.flatnonzero(signs == sign)
             if len(at):
                 behind = np.vstack([self.bare, self.bare - sign * self.room * axis.y])
-                if np.max(_outside(behind, poses[at], self.region)) - self.room_slack > 1e-9:
+                if np.max(_outside(behind, poses[at], self.region)) - self.bare_slack > 1e-9:
                     return False
         turns = np.concatenate([[0], np.flatnonzero(np.diff(signs) != 0) + 1])
         return bool(np.all(self.room_all_round(poses[turns])))

@@ -74,12 +74,15 @@ class Frame:
     arrived: bool
     #: The visual servo has converged.
     converged: bool
-    #: The servo's Lyapunov value (54) in this frame.
+    #: The servo's Lyapunov value (54) in this frame, or (``planned``) the planner's measure
+    #: of the path left on a leg.
     lyapunov: float
     #: Re-selections (or replans) the selector has made so far.
     reselections: int = 0
     #: The planner found no way to the target: halt before moving.
     infeasible: bool = False
+    #: ``lyapunov`` is the planner's path left, not V (the stall window restarts on a change).
+    planned: bool = False
 
 
 def sight_lost(last_seen: float | None, time: float, lost_timeout: float) -> bool:
@@ -134,6 +137,7 @@ def next_phase_state(
             frame.lyapunov,
             duration=stall_window,
             min_decrease=stall_decrease,
+            kind=int(frame.planned),
         )
         if stalled:
             phase = after_stall(frame.reselections, max_reselections)

@@ -86,6 +86,7 @@ def _pack(state: PhaseState) -> np.ndarray:
             float(state.count),
             np.nan if window is None else window.start_time,
             np.nan if window is None else window.start_value,
+            np.nan if window is None else float(window.kind),
             np.nan if state.last_seen is None else state.last_seen,
             float(STOP_REASONS.index(state.stop_reason)),
         ]
@@ -93,12 +94,14 @@ def _pack(state: PhaseState) -> np.ndarray:
 
 
 def _unpack(vector: np.ndarray) -> PhaseState:
-    phase, role, count, window_t, window_v, seen, reason = (float(x) for x in vector)
+    phase, role, count, window_t, window_v, window_kind, seen, reason = (
+        float(x) for x in vector)
     return PhaseState(
         phase=Phase(int(phase)),
         role=None if role < 0 else int(role),
         count=int(count),
-        window=None if np.isnan(window_t) else StallWindow(window_t, window_v),
+        window=None if np.isnan(window_t) else StallWindow(window_t, window_v,
+                                                            int(window_kind)),
         last_seen=None if np.isnan(seen) else seen,
         stop_reason=STOP_REASONS[int(reason)],
     )
@@ -221,6 +224,7 @@ class PushPhaseAdapter(LeafSystem):
             lyapunov=servo.lyapunov if status.remaining is None else status.remaining,
             reselections=status.replans,
             infeasible=bool(status.infeasible),
+            planned=status.remaining is not None,
         )
         p = self._phases
         new = next_phase_state(

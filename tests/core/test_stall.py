@@ -51,6 +51,20 @@ def test_each_window_restarts_at_its_end():
     assert kept is window
 
 
+def test_a_change_of_the_watched_value_restarts_the_window():
+    # Along a leg the planner's path left (exp(0.3 / 0.4) = 2.1), then V (thousands of px^2)
+    # once the last leg homes: no stall is read from comparing the two.
+    window, _ = stall_step(None, 0.0, 2.1, duration=WINDOW, min_decrease=DECREASE, kind=1)
+    window, stalled = stall_step(window, WINDOW + 0.1, 5000.0, duration=WINDOW,
+                                 min_decrease=DECREASE, kind=0)
+    assert not stalled
+    assert window == StallWindow(WINDOW + 0.1, 5000.0, 0)
+    # The same kind keeps its window, and a flat value then stalls.
+    _, stalled = stall_step(window, 2 * WINDOW + 0.2, 5000.0, duration=WINDOW,
+                            min_decrease=DECREASE, kind=0)
+    assert stalled
+
+
 @pytest.mark.parametrize("duration, decrease", [(0.0, 0.05), (4.0, 0.0), (4.0, 1.0)])
 def test_bad_parameters_are_rejected(duration, decrease):
     with pytest.raises(ValueError):
