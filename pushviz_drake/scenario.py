@@ -217,9 +217,10 @@ class ControllerConfig:
     #: the whole image. Either way the image frame less ``workspace_margin_px`` bounds it.
     workspace_px: list[list[float]] = field(default_factory=list)
     workspace_margin_px: float = 20.0
-    #: Free space (m) the plan keeps around the object's footprint for the pushers, beyond
-    #: their diameter.
-    plan_clearance: float = 0.02
+    #: Free space (m) the plan keeps around the object's footprint for the pushers' centres,
+    #: beyond their radius (the robots' centres, where their markers are, stay in the
+    #: workspace: the approach passes the object this far out).
+    plan_clearance: float = 0.05
     #: The turning radius the plan uses, over the friction limit D / mu of one face (the
     #: measured one: docs/planner.md).
     turn_radius_factor: float = 1.25

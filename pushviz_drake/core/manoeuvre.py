@@ -38,7 +38,7 @@ from pushviz_drake.core.planning import (
     push_axes,
     rigid_pose,
 )
-from pushviz_drake.core.turn_planning import plan_with_turns
+from pushviz_drake.core.turn_planning import plan_with_turns, turn_fits
 from pushviz_drake.core.turning import turn_selection
 
 
@@ -271,7 +271,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         return AutoStep(m, "wait")
     m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
     if event == "leg done" or (event == "drift" and m.replans < max_replans):
-        if event == "leg done" and on_next_leg(m, H, context.follow_settings):
+        if event == "leg done" and on_next_leg(m, H, context):
             # The plan goes on: its next leg starts about where the object is.
             m = dataclasses.replace(m, legs=m.legs + (leg_record(m, H_t, t),))
         else:
@@ -284,16 +284,22 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     return AutoStep(m, "follow", goal=None if goal is H_t else goal)
 
 
-def on_next_leg(m: Manoeuvre, H: np.ndarray, settings: FollowSettings) -> bool:
+def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     """The object (homography ``H``) is within half the drift limits of the start of the
     current leg of ``m`` (the one after a leg just done), so that leg can be driven as
-    planned. Replanning from a pose a little off instead makes a new shortest path, which
-    may begin with a switch back the way it came (Reeds-Shepp paths jump between shapes):
-    one leg after another of a few centimetres, each a face switch, and no progress."""
+    planned (a turn in place: and its room fits where the object is). Replanning from a pose
+    a little off instead makes a new shortest path, which may begin with a switch back the
+    way it came (Reeds-Shepp paths jump between shapes): one leg after another of a few
+    centimetres, each a face switch, and no progress."""
+    settings = context.follow_settings
     pose = rigid_pose(m.H_plan, H)
     start = m.leg.poses[0]
-    return bool(math.hypot(*(pose[:2] - start[:2])) < 0.5 * settings.drift_distance
-                and abs(float(wrap_angle(pose[2] - start[2]))) < 0.5 * settings.drift_angle)
+    near = (math.hypot(*(pose[:2] - start[:2])) < 0.5 * settings.drift_distance
+            and abs(float(wrap_angle(pose[2] - start[2]))) < 0.5 * settings.drift_angle)
+    if near and m.leg.turn:
+        return turn_fits(pose, context.footprint, plane_polygon(m.H_plan, context.workspace_px),
+                         context.plan_settings)
+    return bool(near)
 
 
 def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> AutoStep:

@@ -96,6 +96,15 @@ def pivot_points(workspace: np.ndarray, radius: float, extra=()) -> np.ndarray:
                                             grid]))
 
 
+def turn_fits(pose: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
+              settings: PlanSettings) -> bool:
+    """A turn in place can start at ``pose`` (in the frame of ``workspace``): its disc lies
+    inside, and so does the footprint grown by the pushers' room (they go round it first)."""
+    checker = make_checker(footprint, workspace, settings.room, pose, pose)
+    inside = checker.room_slack <= 0.0 and checker.bare_slack <= 0.0
+    return bool(inside and len(_fits(workspace, settings.turn_room, [pose[:2]])))
+
+
 def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
     """Those of ``points`` (K, 2) with the disc of ``radius`` about them inside the convex
     CCW ``workspace``."""

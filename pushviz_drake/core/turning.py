@@ -132,14 +132,15 @@ def turn_selection(H: np.ndarray, H_goal: np.ndarray, footprint: np.ndarray, sen
 
 def turn_room_radius(footprint: np.ndarray, *, pusher_radius: float) -> float:
     """Radius (m) of the disc about G a turn sweeps: the footprint's farthest vertex or the
-    robots' rims at their contact positions, whichever reaches farther, plus
-    ``TURN_CLEARANCE``. 0 when the object has no turn."""
+    robots' centres at their contact positions (the robots' centres stay in the workspace,
+    as everywhere in a plan), whichever reaches farther, plus ``TURN_CLEARANCE``. 0 when the
+    object has no turn."""
     poly = np.asarray(footprint, dtype=float)
     points = turn_points(poly, 1, pusher_radius=pusher_radius)
     if points is None:
         return 0.0
     reach = max(float(np.max(np.linalg.norm(poly, axis=1))),
-                *(float(np.linalg.norm(p - pusher_radius * n)) + pusher_radius
+                *(float(np.linalg.norm(p - pusher_radius * n))
                   for p, n in zip((points.P1, points.P2), points.normals, strict=True)))
     return reach + TURN_CLEARANCE
 

@@ -139,7 +139,8 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
     """The auto planner's context: the workspace (the scenario's polygon, or the image, less
     the margin, in image-frame pixels), the turning radius of each push direction (the
     friction limit D / mu of :func:`turning_radius_of` times ``turn_radius_factor``), the
-    room the pushers need (their diameter plus ``plan_clearance``) and, for pushers that only
+    room the pushers need (their centres stay in the workspace: their radius plus
+    ``plan_clearance`` beside the object) and, for pushers that only
     push forwards and ``turn_in_place``, the disc a turn in place sweeps."""
     w, h = params.image_size
     m = params.workspace_margin_px
@@ -161,7 +162,7 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
     return PlannerContext(
         footprint=footprint, workspace_px=region, radius_of=radius_of,
         plan_settings=PlanSettings(
-            room=2.0 * params.pusher_radius + params.plan_clearance,
+            room=params.pusher_radius + params.plan_clearance,
             turn_room=0.0 if sideways or not params.turn_in_place else turn_room_radius(
                 footprint, pusher_radius=params.pusher_radius)),
         follow_settings=FollowSettings(),

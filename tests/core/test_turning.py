@@ -58,13 +58,14 @@ def test_a_hexagon_turns_and_a_triangle_cannot():
         turn_selection(np.eye(3), np.eye(3), triangle, 1, pusher_radius=RADIUS)
 
 
-def test_the_room_of_a_turn_is_the_farther_of_the_corners_and_the_robots_rims():
-    # Robot centre at (0.32, -0.265): |c| + radius = 0.4767 beats the corner's 0.4472.
-    reach = math.hypot(0.4 - TURN_EDGE_MARGIN, 0.2 + RADIUS) + RADIUS
-    assert turn_room_radius(BOX, pusher_radius=RADIUS) == pytest.approx(reach + TURN_CLEARANCE)
-    # Thin robots: the corners decide.
-    assert turn_room_radius(BOX, pusher_radius=0.0) == pytest.approx(
+def test_the_room_of_a_turn_is_the_farther_of_the_corners_and_the_robots_centres():
+    # The corners (0.4472 m from G) reach farther than the robots' centres at (0.32, -0.265)
+    # (0.4155 m) ...
+    assert turn_room_radius(BOX, pusher_radius=RADIUS) == pytest.approx(
         math.hypot(0.4, 0.2) + TURN_CLEARANCE)
+    # ... but not than those of robots of 0.15 m radius.
+    reach = math.hypot(0.4 - TURN_EDGE_MARGIN, 0.2 + 0.15)
+    assert turn_room_radius(BOX, pusher_radius=0.15) == pytest.approx(reach + TURN_CLEARANCE)
 
 
 def test_the_turn_rate_is_proportional_then_capped():

@@ -1,7 +1,7 @@
 """The ``auto`` planner in the closed loop (projected: contact physics, exact image points):
-the paper's own task stays one leg, a half turn parks by a turn in place, a task no plan
-reaches ends before the robots move, and a task beyond one forward leg parks through face
-switches."""
+the paper's own task stays one leg, a half turn parks by a turn in place, so does a hexagon,
+a task no plan reaches ends before the robots move, and a task beyond one forward leg parks
+through face switches."""
 
 from __future__ import annotations
 
@@ -73,6 +73,30 @@ def test_a_target_half_a_turn_behind_parks_by_a_turn_in_place():
     assert np.max(drift) < TURN_DRIFT_M
     turned = math.degrees(abs(result.object_poses[during, 2][-1] - result.object_poses[0, 2]))
     assert abs(turned - 180.0) < TURN_END_DEG
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", [
+    "projected",
+    # The camera's rendered images through the ArUco extractor: minutes at 0.5x real time.
+    pytest.param("rendered", marks=[pytest.mark.long, pytest.mark.timeout(1800)]),
+])
+def test_a_hexagon_turned_150_deg_parks_through_a_turn_and_face_switches(mode):
+    # A polygon object: a hexagon of 0.3 m circumradius (three pairs of parallel faces, so it
+    # can turn in place), its target 150 deg round and 0.2 m away.
+    scenario = _fig12(mode)
+    scenario.controller.planner = "auto"
+    scenario.duration = PLANNED_DURATION
+    scenario.object.shape = "polygon"
+    scenario.object.vertices = [[0.3 * math.cos(a), 0.3 * math.sin(a)]
+                                for a in np.radians(np.arange(0.0, 360.0, 60.0))]
+    scenario.object.initial_pose = Pose2d(0.0, 0.1, 0.0)
+    scenario.object.target_pose = Pose2d(0.1, -0.1, 150.0)
+    result = run_scenario(scenario)
+    m = result.metrics
+    assert m["success"], (m["termination"], m["final_position_error_m"], m["final_yaw_error_deg"])
+    assert any(r.turn for r in result.manoeuvre.legs)
+    assert m["face_switches"] >= 1
 
 
 @pytest.mark.slow
