@@ -21,3 +21,21 @@ def saved_figures(monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", savefig)
     return saved
+
+
+@pytest.fixture
+def workspace_pixels():
+    """``workspace_pixels(scenario, half_x, half_y)``: the image pixels (u, v) of the table
+    rectangle |x| <= half_x, |y| <= half_y at the object's top-face height, as a user would
+    click them for ``controller.workspace_px``."""
+    import numpy as np  # noqa: PLC0415
+
+    from pushviz_drake.scene.camera import pinhole_camera  # noqa: PLC0415
+
+    def pixels(scenario, half_x: float, half_y: float) -> list[list[float]]:
+        camera = pinhole_camera(scenario)
+        h = scenario.object.height
+        return [[float(c) for c in camera.project(np.array([sx * half_x, sy * half_y, h]))]
+                for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+
+    return pixels

@@ -85,13 +85,16 @@ def test_every_demo_has_its_scenario_file():
 
 
 @pytest.mark.timeout(300)
-def test_an_infeasible_task_is_reported_and_fails(tmp_path, capsys):
-    # A half turn of the box where it stands: the auto planner finds no way on this table.
+def test_an_infeasible_task_is_reported_and_fails(tmp_path, capsys, workspace_pixels):
+    # A half turn of the box where it stands in a 1.1 x 0.75 m workspace (clicked in the
+    # image): the auto planner finds no way.
     text = (EXAMPLES / "khepera_fig12.yaml").read_text()
     text = text.replace("mode: rendered", "mode: projected")
     text = re.sub(r"initial_pose: \{[^}]*\}", "initial_pose: {x: 0.0, y: 0.0, yaw_deg: 0}", text)
     text = re.sub(r"target_pose: \{[^}]*\}", "target_pose: {x: 0.0, y: 0.0, yaw_deg: 180}", text)
-    text = text.replace("max_speed: 0.1}", "max_speed: 0.1, planner: auto}")
+    workspace = workspace_pixels(load_scenario(EXAMPLES / "khepera_fig12.yaml"), 0.55, 0.375)
+    text = text.replace("max_speed: 0.1}",
+                        f"max_speed: 0.1, planner: auto, workspace_px: {workspace}}}")
     scenario = tmp_path / "half_turn.yaml"
     scenario.write_text(text)
     out_json = tmp_path / "r.json"

@@ -3,14 +3,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from pushviz_drake.core.manoeuvre import Manoeuvre, pursuit_pose, stall_value
+from pushviz_drake.core.manoeuvre import (
+    Manoeuvre,
+    PlannerContext,
+    on_next_leg,
+    pursuit_pose,
+    stall_value,
+)
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
-from pushviz_drake.core.planning import TURN_ARC, Leg, Plan, PushAxis
+from pushviz_drake.core.planning import TURN_ARC, Leg, Plan, PlanSettings, PushAxis
+from pushviz_drake.core.unicycle import pose_matrix
 
 AXIS = PushAxis(y=np.array([0.0, 1.0]), radius=0.5, reversible=True)
 SETTINGS = FollowSettings()
@@ -106,3 +114,28 @@ def test_a_turn_in_place_aims_at_its_end_pose_and_ends_within_its_tolerance():
     assert follow_step(plan, step.progress, off, SETTINGS).event == "drift"
     # The short way round, clockwise.
     assert Leg.turning(np.zeros(3), math.radians(-120.0)).turn == -1
+
+
+def test_the_next_leg_is_driven_as_planned_only_from_near_its_start():
+    # Plan frame = the image (H_plan = I, a metric image for the test): after the first
+    # leg, the second starts at (0, 1); the object a few cm from there keeps the plan, one
+    # beyond half the drift distance gets a new one. A turn also needs its room there.
+    back = Leg.along(0, False, np.column_stack([np.zeros(51), np.linspace(1.0, 0.5, 51),
+                                                np.zeros(51)]))
+    plan = _plan(_straight_leg(1.0), back)
+    m = Manoeuvre(plan=plan, H_plan=np.eye(3), progress=Progress(1, 0.0))
+    box = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+    table = np.array([[-1.0, -0.5], [1.0, -0.5], [1.0, 2.0], [-1.0, 2.0]])
+    context = PlannerContext(footprint=box, workspace_px=table, radius_of=lambda y: 0.5,
+                             plan_settings=PlanSettings(room=0.115, turn_room=0.47),
+                             follow_settings=SETTINGS)
+    near = pose_matrix((0.03, 1.02, math.radians(5.0)))
+    far = pose_matrix((0.0, 1.0 + 0.6 * SETTINGS.drift_distance, 0.0))
+    assert on_next_leg(m, near, context)
+    assert not on_next_leg(m, far, context)
+    turn = _plan(_straight_leg(1.0), Leg.turning(np.array([0.0, 1.0, 0.0]), math.pi))
+    m = Manoeuvre(plan=turn, H_plan=np.eye(3), progress=Progress(1, 0.0))
+    assert on_next_leg(m, near, context)
+    narrow = dataclasses.replace(context, workspace_px=np.array(
+        [[-1.0, 0.6], [1.0, 0.6], [1.0, 1.4], [-1.0, 1.4]]))  # 0.8 m wide: no disc
+    assert not on_next_leg(m, near, narrow)

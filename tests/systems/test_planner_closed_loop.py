@@ -100,12 +100,13 @@ def test_a_hexagon_turned_150_deg_parks_through_a_turn_and_face_switches(mode):
 
 
 @pytest.mark.slow
-def test_a_half_turn_without_turns_in_place_is_infeasible_and_nothing_moves():
-    # A 180 deg turn of the 0.8 x 0.4 m box on the spot, at the table's centre: no sequence
-    # of single-face pushes with the pushers' room fits the 2 x 1.5 m table (core test).
+def test_a_half_turn_in_a_narrow_workspace_is_infeasible_and_nothing_moves(workspace_pixels):
+    # A 180 deg turn of the 0.8 x 0.4 m box on the spot, the workspace (clicked in the image)
+    # a 1.1 x 0.75 m rectangle about it: the box fits with its pushers' room, but neither the
+    # turn's 0.94 m disc nor any sequence of single-face pushes does.
     scenario = _fig12()
     scenario.controller.planner = "auto"
-    scenario.controller.turn_in_place = False
+    scenario.controller.workspace_px = workspace_pixels(scenario, 0.55, 0.375)
     scenario.object.initial_pose = Pose2d(0.0, 0.0, 0.0)
     scenario.object.target_pose = Pose2d(0.0, 0.0, 180.0)
     result = run_scenario(scenario)
