@@ -206,12 +206,13 @@ class ControllerConfig:
     lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
-    #: What drives the legs: "paper" (one leg, the motion direction and pushing points of
-    #: Secs. 4-5 chosen once from the first image and re-chosen only after a stall: the
-    #: paper's own behaviour) or "auto" (a plan of legs from the first image and the target
-    #: image: pushed faces, face switches, intermediate image goals, replanned at each leg's
-    #: end, after a stall or a drift off the plan; see docs/planner.md).
-    planner: str = "paper"
+    #: What drives the legs: "auto" (a plan of legs from the first image and the target
+    #: image: pushed faces, turns in place, face switches, intermediate image goals,
+    #: replanned after a stall or a drift off the plan; the paper's single leg whenever that
+    #: reaches the target; see docs/planner.md) or "paper" (one leg, the motion direction and
+    #: pushing points of Secs. 4-5 chosen once from the first image and re-chosen only after
+    #: a stall: the paper's own behaviour, kept for fidelity).
+    planner: str = "auto"
     #: Where the object may go (``auto``): a convex polygon of image pixels [[u, v], ...]
     #: (u right, v down), for example the table top's corners as seen in the image; empty:
     #: the whole image. Either way the image frame less ``workspace_margin_px`` bounds it.

@@ -38,6 +38,7 @@ def render_frames(frames: int = 10, *, width: int = 1280, height: int = 960) -> 
     from pushviz_drake.scene.builder import add_push_scene, set_initial_state, set_object_pose
 
     scenario = load_scenario(SCENARIO)
+    scenario.controller.planner = "paper"
     scenario.camera.width, scenario.camera.height = width, height
     builder = DiagramBuilder()
     scene = add_push_scene(builder, scenario, camera=True)
@@ -166,6 +167,7 @@ def replay_child() -> dict:
     from pushviz_drake.scenario_io import load_scenario
 
     scenario = load_scenario(SCENARIO)
+    scenario.controller.planner = "paper"
     scenario.mode = "projected"
     result = run_scenario(scenario)
     duration = result.sim_time
@@ -187,6 +189,7 @@ def rendered_child(frames: int = 20) -> dict:
     from pushviz_drake.scenario_io import load_scenario
 
     scenario = load_scenario(SCENARIO)
+    scenario.controller.planner = "paper"
     scenario.mode = "rendered"
     before = render_frames(frames, width=scenario.camera.width, height=scenario.camera.height)
     result = run_scenario(scenario)

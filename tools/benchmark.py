@@ -157,7 +157,7 @@ _RUN_CHILD = """
 import json, resource, statistics, sys
 from pushviz_drake.run import run_scenario
 from pushviz_drake.scenario_io import load_scenario
-s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]
+s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]; s.controller.planner = "paper"
 walls = []
 for _ in range(int(sys.argv[3])):
     r = run_scenario(s)
@@ -215,6 +215,8 @@ def batch_timing(
 
     _, scenarios = load_suite(suite)
     scenarios = scenarios[: count or BATCH_SCENARIOS[mode]]
+    for scenario in scenarios:
+        scenario.controller.planner = "paper"  # the paper's single leg, as the older runs
     with tempfile.TemporaryDirectory() as scratch:
         out = scratch
         if keep is not None:

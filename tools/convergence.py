@@ -99,6 +99,8 @@ def load_scenarios():
     for path in SUITES:
         _, suite = load_suite(path)
         scenarios += [replace(s, mode="projected") for s in suite]
+    for scenario in scenarios:
+        scenario.controller.planner = "paper"  # the physics of the paper's single leg
     return scenarios
 
 

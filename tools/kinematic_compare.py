@@ -39,6 +39,7 @@ def record(suites: list[Path]) -> dict:
         rows = []
         for scenario in scenarios:
             scenario.mode = "kinematic"
+            scenario.controller.planner = "paper"
             try:
                 result = run_scenario(scenario)
             except Exception as error:  # a run that cannot start is recorded as such

@@ -56,6 +56,7 @@ path, step, hint, sampled = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]),
 contact.PUSHER_RESOLUTION_HINT = hint
 s = load_scenario(path)
 s.mode = "projected"
+s.controller.planner = "paper"
 s.plant.time_step = step
 s.plant.use_sampled_output_ports = sampled == "1"
 cpu = time.process_time()

@@ -14,11 +14,11 @@ FIG12 = Path(__file__).resolve().parents[2] / "examples" / "khepera_fig12.yaml"
 
 def test_fields_of_each_type_are_set_on_a_copy():
     base = load_scenario(FIG12)
-    s = apply_overrides(base, ["controller.planner=auto", "duration=300",
+    s = apply_overrides(base, ["controller.planner=paper", "duration=300",
                                "controller.max_replans=2", "controller.strict_gains=true"])
-    assert (s.controller.planner, s.duration, s.controller.max_replans) == ("auto", 300.0, 2)
+    assert (s.controller.planner, s.duration, s.controller.max_replans) == ("paper", 300.0, 2)
     assert s.controller.strict_gains is True
-    assert base.controller.planner == "paper" and base.duration == 90.0  # untouched
+    assert base.controller.planner == "auto" and base.duration == 90.0  # untouched
 
 
 @pytest.mark.parametrize("assignment, message", [

@@ -100,6 +100,25 @@ def test_a_hexagon_turned_150_deg_parks_through_a_turn_and_face_switches(mode):
 
 
 @pytest.mark.slow
+def test_a_start_5_cm_from_the_table_edge_parks():
+    # The box stands on end with its short face 5 cm from the table's far edge (y = 0.75):
+    # no pusher fits behind that face; the plan pushes the long faces first.
+    scenario = _fig12()
+    scenario.controller.planner = "auto"
+    scenario.duration = PLANNED_DURATION
+    scenario.object.initial_pose = Pose2d(0.3, 0.75 - 0.4 - 0.05, 90.0)
+    scenario.object.target_pose = Pose2d(-0.2, 0.2, 180.0)
+    result = run_scenario(scenario)
+    m = result.metrics
+    assert m["success"], (m["termination"], m["final_position_error_m"], m["final_yaw_error_deg"])
+    assert m["face_switches"] >= 1
+    # The first leg does not push the face at the edge (the box's +x face there: motion
+    # along -x of the box).
+    first = result.manoeuvre.legs[0]
+    assert first.turn or first.direction[0] > -0.5
+
+
+@pytest.mark.slow
 def test_a_half_turn_in_a_narrow_workspace_is_infeasible_and_nothing_moves(workspace_pixels):
     # A 180 deg turn of the 0.8 x 0.4 m box on the spot, the workspace (clicked in the image)
     # a 1.1 x 0.75 m rectangle about it: the box fits with its pushers' room, but neither the
