@@ -34,14 +34,12 @@ from pushviz_drake.core.approach import Phase  # noqa: E402
 
 #: Arc (m of G's path) over which one turning radius is measured.
 WINDOW_M = 0.1
-#: (name, start, target) of the one-face tasks: the paper's three Khepera tasks (Figs. 12-14)
-#: and two whose law turns hard the other way.
+#: (name, start, target) of the one-face tasks: the paper's three Khepera tasks (Figs. 12-14),
+#: whose law turns at its limit at first.
 ONE_FACE = (
     ("fig12", (-0.35, 0.2, 110.0), (0.3, 0.1, 90.0)),
     ("fig13", (-0.33, 0.04, 67.0), (0.3, 0.1, 90.0)),
     ("fig14", (-0.24, 0.10, 119.0), (0.3, 0.1, 90.0)),
-    ("left", (-0.3, -0.1, 60.0), (0.35, 0.15, 140.0)),
-    ("right", (-0.3, 0.2, 120.0), (0.35, -0.05, 40.0)),
 )
 #: (name, start, target) of the turn-in-place tasks (each plan turns at or near the start).
 TURNS = (

@@ -257,19 +257,9 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         speed_scale = p.phases.speed_scale
         c = servo.command
         arms = selection.lever_arms
-        H = features.object_homography
-        H_inv = invert_homography(H)
         alphas, gaps = [0.0, 0.0], [0.0, 0.0]
-        sides = ((selection.push.P_L, selection.normal_L), (selection.push.P_R, selection.normal_R))
-        for which, robot in enumerate((role, 1 - role)):
-            pusher = features.pushers[robot]
-            if not pusher.valid:
-                continue
-            # In the object frame, reached through the measured homography (as the approach).
-            position = apply_homography(H_inv, pusher.position)
-            heading = unmap_direction(H, position, pusher.heading)
-            point, normal = sides[which]
-            contact = point - p.radius * normal
+        for which, _, position, heading, contact, normal in self._contacts(
+                features, selection, role):
             aim = contact + p.aim_ahead * selection.y_O
             alphas[which] = heading_error(position, heading, aim)
             # Only a real gap (more than the contact's compliance and the marker's noise) is
@@ -301,9 +291,20 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         if not servo.active or servo.converged:
             return PusherCommands()
         p = self._params
+        v, omega = [0.0, 0.0], [0.0, 0.0]
+        for _, robot, position, heading, contact, normal in self._contacts(
+                features, selection, role):
+            v[robot], omega[robot] = turn_pusher_command(
+                position, heading, contact, normal, servo.command.omega, k_omega=p.k_omega,
+                max_speed=p.max_speed)
+        return PusherCommands(tuple(v), tuple(omega), (False, False))
+
+    def _contacts(self, features: ImageFeatures, selection, role: int):
+        """Per seen robot pushing P_L (``which`` 0, the robot ``role``) or P_R (1): (which,
+        robot, its position and heading, its centre's contact position, the face's inward
+        normal), in the object frame, reached through the measured homography."""
         H = features.object_homography
         H_inv = invert_homography(H)
-        v, omega = [0.0, 0.0], [0.0, 0.0]
         sides = ((selection.push.P_L, selection.normal_L), (selection.push.P_R, selection.normal_R))
         for which, robot in enumerate((role, 1 - role)):
             pusher = features.pushers[robot]
@@ -312,10 +313,7 @@ class KheperaPusherAdapter(PushPhaseAdapter):
             position = apply_homography(H_inv, pusher.position)
             heading = unmap_direction(H, position, pusher.heading)
             point, normal = sides[which]
-            v[robot], omega[robot] = turn_pusher_command(
-                position, heading, point - p.radius * normal, normal,
-                servo.command.omega, k_omega=p.k_omega, max_speed=p.max_speed)
-        return PusherCommands(tuple(v), tuple(omega), (False, False))
+            yield which, robot, position, heading, point - self._params.radius * normal, normal
 
     # -- events and outputs ------------------------------------------------------------------
 
