@@ -1,4 +1,5 @@
-"""The Khepera adapter on its own, with hand-made inputs: halting when a robot is unseen."""
+"""The Khepera adapter on its own, with hand-made inputs: halting when a robot is unseen, the
+roles, and a turn in place."""
 
 from __future__ import annotations
 
@@ -9,8 +10,10 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from pushviz_drake.core.approach import Phase
-from pushviz_drake.core.control_law import Gains
+from pushviz_drake.core.control_law import Gains, ObjectCommand
+from pushviz_drake.core.push_phases import PhaseState
 from pushviz_drake.core.selection import select_task
+from pushviz_drake.core.turning import turn_pusher_command, turn_selection
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
@@ -150,3 +153,41 @@ def test_the_roles_wait_until_both_robots_are_seen():
     # would send robot 0 round to P_R; no role is given until robot 1 is seen, and then the
     # same as above.
     assert _role_after(first_frames_robot_1_seen=False) == (None, 0)
+
+
+def test_a_turn_selection_drives_each_robot_round_g_at_the_servos_rate():
+    # The box at (0.1, 0) turned 20 deg, a turn selection (P_L, P_R on opposite long faces),
+    # each robot at its contact position heading along the body point's velocity there; the
+    # servo asks for 0.2 rad/s. Each robot gets the turn law's command, and both drive at the
+    # body point's speed |omega| |contact|.
+    pose = (0.1, 0.0, math.radians(20.0))
+    H = SCALE @ pose_matrix(pose)
+    selection = turn_selection(H, SCALE @ pose_matrix((0.1, 0.0, math.radians(110.0))), BOX, 1,
+                               pusher_radius=PARAMS.radius)
+    X = pose_matrix(pose)
+    robots, expected = [], []
+    for point, normal in ((selection.push.P_L, selection.normal_L),
+                          (selection.push.P_R, selection.normal_R)):
+        contact = point - PARAMS.radius * normal
+        way = np.array([-contact[1], contact[0]]) / np.linalg.norm(contact)  # CCW tangent
+        world = (X @ [*contact, 1.0])[:2]
+        robots.append(PusherFeatures(valid=True, position=SCALE[:2, :2] @ world,
+                                     heading=X[:2, :2] @ way))
+        expected.append(turn_pusher_command(contact, way, contact, normal, 0.2,
+                                            k_omega=PARAMS.k_omega, max_speed=PARAMS.max_speed))
+    adapter = _adapter()
+    context = adapter.CreateDefaultContext()
+    adapter.set_phase_state(context, PhaseState(Phase.PUSH, 0, 1, None, 0.0, ""))
+    adapter.GetInputPort("features").FixValue(
+        context, ImageFeatures(valid=True, object_homography=H, pushers=tuple(robots)))
+    adapter.GetInputPort("selection").FixValue(
+        context, SelectionStatus(selection=selection, message="turn", count=1))
+    adapter.GetInputPort("servo").FixValue(context, ServoOutput(
+        active=True, command=ObjectCommand(0.0, 0.2, 0.0, 0.2, False, 1.0)))
+    commands = adapter.GetOutputPort("pusher_commands").Eval(context)
+    for robot in (0, 1):
+        assert commands.v[robot] == pytest.approx(expected[robot][0], abs=1e-9)
+        assert commands.omega[robot] == pytest.approx(expected[robot][1], abs=1e-9)
+        speed = 0.2 * np.linalg.norm(selection.push.P_L - PARAMS.radius * selection.normal_L)
+        assert commands.v[robot] == pytest.approx(speed, rel=1e-6)
+        assert commands.omega[robot] == pytest.approx(0.2, abs=1e-6)
