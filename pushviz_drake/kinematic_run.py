@@ -278,11 +278,15 @@ def _auto_run(scenario, footprint, features, start, target, first):
             termination = "converged"
             break
         # The adapters' stall test on the same value (the path left along a leg, else V).
-        remaining = stall_value(m, goal is None)
-        window, stalled = stall_step(
-            window, t, lyapunov_value(state, **gains) if remaining is None else remaining,
-            duration=k.stall_window, min_decrease=k.stall_decrease,
-            kind=int(remaining is not None))
+        value = stall_value(m, goal is None)
+        planned = value is not None
+        if not planned:
+            try:
+                value = lyapunov_value(state, **gains)
+            except ValueError:  # gains that break (29): no V of (54), nothing to watch
+                value = math.nan
+        window, stalled = stall_step(window, t, value, duration=k.stall_window,
+                                     min_decrease=k.stall_decrease, kind=int(planned))
         if selection.turn:  # in place, about G
             pose = np.array([pose[0], pose[1], pose[2] + command.omega * dt])
             continue

@@ -32,7 +32,7 @@ def test_example_scenario_runs(path):
         assert scenario.mode == "rendered"
     scenario.duration = SMOKE_DURATION
     result = run_scenario(scenario)
-    assert result.selection_message == "selected"
+    assert result.selection_message == "selected (one leg)"  # the paper's own leg
     rho = result.column("rho_bar")
     assert math.isfinite(rho[-1]) and rho[-1] > 0
     # The robots are moving towards their pushing points (the approach has begun).

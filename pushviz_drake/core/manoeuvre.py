@@ -38,7 +38,7 @@ from pushviz_drake.core.planning import (
     push_axes,
     rigid_pose,
 )
-from pushviz_drake.core.turn_planning import plan_with_turns, turn_fits
+from pushviz_drake.core.turn_planning import MIN_TURN, plan_with_turns, turn_fits
 from pushviz_drake.core.turning import turn_selection
 
 
@@ -128,7 +128,10 @@ def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
 def paper_leg(context, H_now, H_target, paper, goal, workspace, axes) -> Plan | None:
     """The paper's single leg as a one-leg plan, when its predicted path fits (the object
     alone: the pushers stay behind it)."""
-    poses = context.paper_path(H_now, H_target, paper)
+    try:
+        poses = context.paper_path(H_now, H_target, paper)
+    except ValueError:  # the law cannot be predicted (gains that break (29), say)
+        return None
     if poses is None:
         return None
     checker = make_checker(context.footprint, workspace, 0.0, np.zeros(3), goal)
@@ -245,9 +248,10 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         try:
             paper = select(H, H_t, None)
         except ValueError:  # G on its target: no direction to push in, a turn may do
+            if (context.plan_settings.turn_room <= 0.0
+                    or abs(float(rigid_pose(H, H_t)[2])) < MIN_TURN):
+                raise  # nothing to do: the selector reports it, the robots stay put
             paper = None
-        if paper is None and context.plan_settings.turn_room <= 0.0:
-            raise ValueError("the object's centre is on its target: no direction to push in")
         if context.sideways and paper.feasible:
             m = dataclasses.replace(Manoeuvre(), paper_leg=True)
             return AutoStep(m, "leg", selection=paper, new_face=True,

@@ -131,6 +131,9 @@ class SelectorParams:
                     pusher_radius=self.pusher_radius)
 
 
+#: The paper's leg is predicted this long (s) at least, whatever the run's own length: whether
+#: the law reaches the target does not depend on where a run is cut.
+PREDICTION_HORIZON = 120.0
 #: Smallest turning radius (m) a plan uses, for pushers that can turn the object about G.
 MIN_PLAN_RADIUS = 0.15
 
@@ -169,7 +172,8 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
         sideways=sideways,
         pusher_radius=params.pusher_radius,
         paper_path=None if params.servo is None else functools.partial(
-            predicted_paper_path, servo=params.servo, duration=params.duration),
+            predicted_paper_path, servo=params.servo,
+            duration=max(params.duration, PREDICTION_HORIZON)),
     )
 
 
@@ -488,7 +492,11 @@ class VisualServoController(LeafSystem):
         if converged:
             command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)
         g = self._gains
-        value = lyapunov_value(geometry.state, k_rho=g.k_rho, k_alpha=g.k_alpha, k_phi=g.k_phi)
+        try:
+            value = lyapunov_value(geometry.state, k_rho=g.k_rho, k_alpha=g.k_alpha,
+                                   k_phi=g.k_phi)
+        except ValueError:  # gains that break (29) have no V of (54): nothing to watch
+            value = math.nan
         return ServoOutput(
             active=True, converged=converged, geometry=geometry, command=command, lyapunov=value
         )

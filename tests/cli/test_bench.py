@@ -117,7 +117,7 @@ def test_ray_executor_gives_the_process_pool_results(tmp_path):
     assert len(remote.records) == 3 and remote.ran == 3
     for a, b in zip(local.records, remote.records, strict=True):
         a, b = dict(a), dict(b)
-        for machine_dependent in ("wall_time_s", "worker_peak_rss_mb"):
+        for machine_dependent in ("wall_time_s", "worker_peak_rss_mb", "planning_time_s"):
             a.pop(machine_dependent)
             b.pop(machine_dependent)
         assert a == b

@@ -28,7 +28,7 @@ def test_projected_runs_repeat_exactly():
     assert np.array_equal(first.pusher_poses, second.pusher_poses)
     assert np.array_equal(first.controller, second.controller, equal_nan=True)
     assert np.array_equal(first.adapter, second.adapter, equal_nan=True)
-    drop = {"wall_time_s"}
+    drop = {"wall_time_s", "planning_time_s"}
     assert {k: v for k, v in first.metrics.items() if k not in drop} == {
         k: v for k, v in second.metrics.items() if k not in drop
     }
@@ -66,6 +66,7 @@ def test_rendered_runs_repeat_exactly_across_processes(tmp_path):
         assert out.is_file(), done.stderr
         result = json.loads(out.read_text())
         result.pop("wall_time_s")
+        result.pop("planning_time_s")
         return result
 
     first, second = run(1), run(2)
