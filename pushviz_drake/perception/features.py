@@ -6,6 +6,7 @@ All coordinates are in the right-handed image frame (x right, y up; pixel v nega
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,3 +47,7 @@ class ImageFeatures(SharedValue):
     #: corners, as detected (or projected). Lets a sensor-fault stage perturb the detections
     #: and recompute (see pushviz_drake.systems.faults).
     marker_corners: dict = field(default_factory=dict, compare=False)
+    #: When the image these features come from was captured (s, the simulation clock; NaN:
+    #: not known, e.g. a dropped frame). It travels with the image through the pipeline,
+    #: so a consumer measures the delay as its own clock minus this.
+    capture_time: float = math.nan

@@ -15,6 +15,7 @@ camera or outside the image rectangle is dropped, as the detector would miss it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from functools import lru_cache
 
@@ -35,10 +36,12 @@ class SharedCorners(Mapping):
     :class:`~pushviz_drake.core.values.SharedValue`.
     """
 
-    __slots__ = ("_corners",)
+    __slots__ = ("_corners", "capture_time")
 
-    def __init__(self, corners: Mapping[int, np.ndarray]):
+    def __init__(self, corners: Mapping[int, np.ndarray], *, capture_time: float = math.nan):
         self._corners = dict(corners)
+        #: When the frame was taken (s; NaN: not known).
+        self.capture_time = float(capture_time)
         for quad in self._corners.values():
             quad.setflags(write=False)
 

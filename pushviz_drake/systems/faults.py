@@ -13,6 +13,7 @@ controller's own systems are not told; see ``FaultConfig``).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -95,7 +96,8 @@ class FeatureFaults(LeafSystem):
 
     - Latency of L = round(``latency`` / ``period``) frames: a queue in the abstract state,
       filled once per frame with the source's held features (a frame's features reach this
-      system's update one frame after capture, so the queue holds L frames).
+      system's update one frame after capture, so the queue holds L frames). The features
+      keep their ``capture_time``: the delayed image carries the time it was taken.
     - Frame k is dropped (all features invalid, as if no image came) with probability
       ``drop_rate``; otherwise its marker corners get N(0, ``pixel_noise_px``^2) noise per
       coordinate and, with ``occluder`` set, lose the markers under the bar, and the features
@@ -154,7 +156,8 @@ class FeatureFaults(LeafSystem):
             corners = occlude_corners(features.marker_corners, self._occluder.columns(t))
             corners = perturb_corners(corners, sigma_px=self._noise,
                                       rng=frame_rng(self._seed, frame, stream=3))
-            features = features_from_corners(corners, **self._layouts)
+            features = replace(features_from_corners(corners, **self._layouts),
+                               capture_time=features.capture_time)
         output.set_value(features)
 
 

@@ -6,6 +6,9 @@ sees a zero-order hold at the camera rate."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
@@ -33,7 +36,8 @@ class CameraFeatureExtractor(LeafSystem):
 
     - ``color_image``: ``ImageRgba8U`` from an ``RgbdSensor``; read (hence rendered) only
       once per frame, at ``t = k * period``.
-    - ``features``: ``ImageFeatures`` (image frame, px) of the latest frame.
+    - ``features``: ``ImageFeatures`` (image frame, px) of the latest frame, with its
+      ``capture_time`` (s): the time the image was read.
 
     The marker layouts and footprint are the object's and pushers' own geometry in their body
     frames (not camera calibration).
@@ -74,7 +78,8 @@ class CameraFeatureExtractor(LeafSystem):
 
     def _update(self, context, state):
         image = self._image.Eval(context)
-        state.get_mutable_abstract_state(int(self._state)).set_value(self.extract(image.data))
+        features = replace(self.extract(image.data), capture_time=context.get_time())
+        state.get_mutable_abstract_state(int(self._state)).set_value(features)
 
 
 class MarkerCornerReader(LeafSystem):
@@ -90,7 +95,8 @@ class MarkerCornerReader(LeafSystem):
 
     - ``marker_corners``: marker id -> (4, 2) pixel corners, as the detector gives them.
     - ``features``: ``ImageFeatures`` by the same ``features_from_corners`` as the
-      extractor's, with the object's and pushers' own marker layouts (no camera model).
+      extractor's, with the object's and pushers' own marker layouts (no camera model),
+      carrying the corners' ``capture_time`` (s; NaN for a plain mapping).
     """
 
     def __init__(
@@ -117,4 +123,7 @@ class MarkerCornerReader(LeafSystem):
         )
 
     def _calc(self, context, output):
-        output.set_value(features_from_corners(self._corners.Eval(context), **self._layouts))
+        corners = self._corners.Eval(context)
+        features = features_from_corners(corners, **self._layouts)
+        stamp = getattr(corners, "capture_time", math.nan)
+        output.set_value(replace(features, capture_time=stamp))

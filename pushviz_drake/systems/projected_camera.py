@@ -27,7 +27,8 @@ class ProjectedMarkerCamera(LeafSystem):
     - ``marker_corners``: marker id -> (4, 2) pixel corners (u, v) of every visible marker,
       the exact pinhole projection (``project_corners``), refreshed once per frame (a
       zero-order hold at the camera rate, as the rendered camera's frames), as a read-only
-      ``SharedCorners`` mapping.
+      ``SharedCorners`` mapping stamped with the frame's capture time (``capture_time``, s),
+      as a camera driver stamps its frames.
     """
 
     def __init__(
@@ -71,4 +72,6 @@ class ProjectedMarkerCamera(LeafSystem):
             pusher_height=self._pusher_height,
             pusher_layouts=self._pusher_layouts,
         )
-        state.get_mutable_abstract_state(int(self._state)).set_value(SharedCorners(corners))
+        state.get_mutable_abstract_state(int(self._state)).set_value(
+            SharedCorners(corners, capture_time=context.get_time())
+        )

@@ -1,5 +1,8 @@
 """Fault systems on bare contexts: dropped frames, latency, corner noise, wheel override."""
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
@@ -102,3 +105,33 @@ def test_wheel_faults_back_one_robot_off_for_the_window():
         context.SetTime(t)
         assert faults.GetOutputPort("wheel_speeds_1").Eval(sub) == pytest.approx(expected)
         assert faults.GetOutputPort("wheel_speeds_0").Eval(sub) == pytest.approx([3.0, 4.0])
+
+
+def test_delayed_and_noisy_features_keep_their_capture_time():
+    # The time stamp is when the image was taken: latency delays it with the image, and the
+    # corner noise's recomputation keeps it.
+    builder = DiagramBuilder()
+    faults = builder.AddSystem(FeatureFaults(period=PERIOD, seed=0, latency=0.3,
+                                             pixel_noise_px=1.0, **_layouts()))
+    simulator = Simulator(builder.Build())
+    context = faults.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    for k in range(1, 8):
+        faults.get_input_port().FixValue(
+            context, replace(_features(float(k)), capture_time=k * PERIOD))
+        simulator.AdvanceTo(k * PERIOD + 1e-4)
+        out = faults.get_output_port().Eval(context)
+        if k > 2:
+            assert out.valid and out.capture_time == pytest.approx((k - 2) * PERIOD)
+
+
+def test_the_corner_reader_stamps_features_with_the_frame_time():
+    from pushviz_drake.perception.projected import SharedCorners  # noqa: PLC0415
+    from pushviz_drake.systems.features import MarkerCornerReader  # noqa: PLC0415
+
+    reader = MarkerCornerReader(**_layouts())
+    context = reader.CreateDefaultContext()
+    corners = _features(0.0).marker_corners
+    reader.get_input_port().FixValue(context, SharedCorners(corners, capture_time=1.7))
+    assert reader.get_output_port().Eval(context).capture_time == 1.7
+    reader.get_input_port().FixValue(context, dict(corners))
+    assert math.isnan(reader.get_output_port().Eval(context).capture_time)
