@@ -5,7 +5,10 @@ object's own geometry (footprint and marker layout, in its own frame) and the ro
 layouts: the feature source (the OpenCV extractor on ``camera.rgb_image``, or the reader of
 ``camera.marker_corners``), the perception faults when the scenario asks for them (dropped
 frames, latency, corner noise: they stand for the detector and the image pipeline, so they act
-where those do, between the feature source and its users), the direction and pushing-point
+where those do, between the feature source and its users), the feature filter and latency
+compensation when the scenario turns them on (``controller.feature_filter``,
+``controller.latency_compensation``: :mod:`pushviz_drake.perception.feature_filter`, after the
+faults, in front of every user of the features), the direction and pushing-point
 selector (Secs. 4-5; with ``controller.planner: auto`` it also plans and sequences the legs,
 :mod:`pushviz_drake.core.manoeuvre`), the visual servo (24)-(25), (42)-(44), and the robot
 kind's pusher adapter. It has no access to ground truth, the camera's pose or intrinsics: its
@@ -25,7 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
+from pushviz_drake.core.alpha_beta import AlphaBetaGains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.feature_filter import FeatureFilterParams
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.perception.images import TargetImageError
 from pushviz_drake.robots import robot_kind
@@ -37,6 +42,12 @@ from pushviz_drake.systems.controller import (
     ServoParams,
     VisualServoController,
 )
+from pushviz_drake.systems.feature_filter import FeatureFilter
+
+#: The feature filter's gates: a residual beyond them (a marker found again far from its
+#: track) restarts the track (px; rad for a pusher's heading).
+FILTER_GATE_PX = 40.0
+FILTER_ANGLE_GATE = 1.0
 
 
 @dataclass
@@ -139,6 +150,11 @@ def MakePushController(  # noqa: N802
         builder.AddSystem(faults)
         builder.Connect(features, faults.get_input_port())
         features = faults.get_output_port()
+    feature_filter = _feature_filter(scenario, geometry)
+    if feature_filter is not None:
+        builder.AddSystem(feature_filter)
+        builder.Connect(features, feature_filter.get_input_port())
+        features = feature_filter.get_output_port()
 
     selector = builder.AddSystem(DirectionAndPointSelector(
         params=SelectorParams.from_scenario(scenario, pusher_radius=kind.pusher_radius(scenario)),
@@ -168,6 +184,30 @@ def MakePushController(  # noqa: N802
     diagram.set_name("controller")
     return PushController(diagram=diagram, feature_source=source, selector=selector,
                           servo=servo, adapter=adapter, target_features=target)
+
+
+def _feature_filter(scenario: Scenario, geometry: ObjectGeometry):
+    """The feature filter (``controller.feature_filter``) and/or latency compensation
+    (``controller.latency_compensation``); None with both off. Compensation alone keeps the
+    features as measured (alpha = beta = 1: the rate is the last finite difference) and
+    predicts nothing through a missing frame (timeout 0)."""
+    k = scenario.controller
+    if not (k.feature_filter or k.latency_compensation):
+        return None
+    if k.feature_filter:
+        gains, timeout = AlphaBetaGains(
+            alpha=k.filter_alpha, beta=k.filter_beta, gate=FILTER_GATE_PX,
+            angle_gate=FILTER_ANGLE_GATE,
+        ), k.filter_timeout
+    else:
+        gains, timeout = AlphaBetaGains(alpha=1.0, beta=1.0), 0.0
+    system = FeatureFilter(
+        period=1.0 / scenario.camera.rate_hz, footprint=geometry.footprint,
+        params=FeatureFilterParams(gains=gains, timeout=timeout,
+                                   compensate=k.latency_compensation),
+    )
+    system.set_name("feature_filter")
+    return system
 
 
 def _perception_faults(scenario: Scenario, geometry: ObjectGeometry):

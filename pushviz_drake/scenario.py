@@ -225,6 +225,19 @@ class ControllerConfig:
     turn_radius_factor: float = 1.25
     #: Drift-, stall- and leg-caused replans at most (``auto``); then a stall stops.
     max_replans: int = 8
+    #: Feature filter (docs/scenario.md): a constant-velocity alpha-beta filter on the
+    #: object's and pushers' image features that smooths corner noise and predicts through
+    #: dropped frames for up to filter_timeout seconds.
+    feature_filter: bool = False
+    #: Latency compensation: the features predicted forward over each frame's delay, measured
+    #: as the controller's frame clock minus the frame's capture time (with the filter's
+    #: tracked image velocity; without feature_filter the rate is the last finite difference
+    #: and nothing is predicted through dropped frames).
+    latency_compensation: bool = False
+    #: The filter's gains (0, 1]: alpha on the position, beta on the rate.
+    filter_alpha: float = 0.5
+    filter_beta: float = 0.15
+    filter_timeout: float = 0.5
     #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),
     #: (46) for the scenario's camera and task before simulating (see
     #: :mod:`pushviz_drake.evaluation.gain_check`) and warns about each failing one; true makes

@@ -266,6 +266,9 @@ def validate_scenario(s: Scenario) -> None:
     _require(k.plan_clearance >= 0, "controller.plan_clearance", "must be >= 0")
     _require(k.turn_radius_factor >= 1, "controller.turn_radius_factor", "must be >= 1")
     _require(k.max_replans >= 0, "controller.max_replans", "must be >= 0")
+    for name in ("filter_alpha", "filter_beta"):
+        _require(0 < getattr(k, name) <= 1, f"controller.{name}", "must be in (0, 1]")
+    _require(k.filter_timeout >= 0, "controller.filter_timeout", "must be >= 0")
     if k.workspace_px:
         _require(len(k.workspace_px) >= 3 and all(len(p) == 2 for p in k.workspace_px),
                  "controller.workspace_px", "must be at least 3 points [u, v]")
