@@ -204,7 +204,8 @@ def _feature_filter(scenario: Scenario, geometry: ObjectGeometry):
     system = FeatureFilter(
         period=1.0 / scenario.camera.rate_hz, footprint=geometry.footprint,
         params=FeatureFilterParams(gains=gains, timeout=timeout,
-                                   compensate=k.latency_compensation),
+                                   compensate=k.latency_compensation,
+                                   period=1.0 / scenario.camera.rate_hz),
     )
     system.set_name("feature_filter")
     return system

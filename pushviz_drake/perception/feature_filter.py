@@ -45,11 +45,15 @@ PUSHER_ANGLES = np.array([False, False, True])
 @dataclass(frozen=True)
 class FeatureFilterParams:
     """``gains`` of the tracks; ``timeout`` (s): longest time a track is predicted on without
-    a frame; ``compensate``: estimate at the clock instead of at the latest capture time."""
+    a frame; ``compensate``: estimate at the clock instead of at the latest capture time;
+    ``period`` (s): the frame clock's period. A track that has been invalid for a whole
+    period (not refreshed for more than ``timeout + period``) starts again at its next
+    measurement, at rest."""
 
     gains: AlphaBetaGains = AlphaBetaGains()
     timeout: float = 0.5
     compensate: bool = False
+    period: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,7 @@ def _refresh(tracked: TrackedFeature | None, z: np.ndarray, t: float, clock: flo
              params: FeatureFilterParams, angles=None) -> TrackedFeature:
     """``tracked`` after a measurement ``z`` captured at ``t`` arrived at ``clock``; a new
     track when there was none or it had gone stale."""
-    if tracked is None or clock - tracked.arrived > params.timeout:
+    if tracked is None or clock - tracked.arrived > params.timeout + params.period + 1e-9:
         return TrackedFeature(start_track(z, t, angles), clock)
     return TrackedFeature(correct(tracked.track, z, t, params.gains), clock)
 

@@ -142,3 +142,15 @@ def test_corner_noise_is_reduced_without_lag():
     raw, filtered = np.array(raw), np.array(filtered)
     assert np.sqrt(np.mean(filtered**2)) < 0.75 * np.sqrt(np.mean(raw**2))
     assert abs(filtered[:, 0].mean()) < 0.1
+
+
+def test_compensation_alone_uses_the_last_finite_difference():
+    # Unit gains and no timeout (latency_compensation without feature_filter): the track is
+    # refreshed, not restarted, by each frame, so its rate is the frames' difference and the
+    # estimate is the latest frame carried forward over the measured 0.3 s.
+    params = FeatureFilterParams(gains=AlphaBetaGains(alpha=1.0, beta=1.0), timeout=0.0,
+                                 compensate=True)
+    state = _run(params, frames=6, delay=0.3)
+    out = estimate(state, params, REFERENCE, FOOTPRINT)
+    assert out.pushers[0].position == pytest.approx([300.0, -500.0 + SPEED * 0.5], abs=1e-9)
+    assert out.centre == pytest.approx(_features(0.5).centre, abs=0.05)
