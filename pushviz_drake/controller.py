@@ -150,10 +150,11 @@ def MakePushController(  # noqa: N802
         builder.AddSystem(faults)
         builder.Connect(features, faults.get_input_port())
         features = faults.get_output_port()
-    feature_filter = _feature_filter(scenario, geometry)
+    adapter = kind.make_adapter(scenario, footprint=geometry.footprint)
+    feature_filter = _feature_filter(scenario, geometry, adapter)
     if feature_filter is not None:
         builder.AddSystem(feature_filter)
-        builder.Connect(features, feature_filter.get_input_port())
+        builder.Connect(features, feature_filter.GetInputPort("features"))
         features = feature_filter.get_output_port()
 
     selector = builder.AddSystem(DirectionAndPointSelector(
@@ -165,7 +166,7 @@ def MakePushController(  # noqa: N802
         VisualServoController(params=ServoParams.from_scenario(scenario), target_features=target)
     )
     servo.set_name("servo")
-    adapter = builder.AddSystem(kind.make_adapter(scenario, footprint=geometry.footprint))
+    builder.AddSystem(adapter)
     adapter.set_name("adapter")
     for system in (selector, servo, adapter):
         builder.Connect(features, system.GetInputPort("features"))
@@ -173,6 +174,9 @@ def MakePushController(  # noqa: N802
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(servo.GetOutputPort("servo"), adapter.GetInputPort("servo"))
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
+    if feature_filter is not None and feature_filter.HasInputPort("pusher_commands"):
+        builder.Connect(adapter.GetOutputPort("pusher_commands"),
+                        feature_filter.GetInputPort("pusher_commands"))
     for name in kind.command_ports:
         builder.ExportOutput(adapter.GetOutputPort(name), name)
     for name in kind.feedback_ports:
@@ -186,11 +190,13 @@ def MakePushController(  # noqa: N802
                           servo=servo, adapter=adapter, target_features=target)
 
 
-def _feature_filter(scenario: Scenario, geometry: ObjectGeometry):
+def _feature_filter(scenario: Scenario, geometry: ObjectGeometry, adapter):
     """The feature filter (``controller.feature_filter``) and/or latency compensation
     (``controller.latency_compensation``); None with both off. Compensation alone keeps the
     features as measured (alpha = beta = 1: the rate is the last finite difference) and
-    predicts nothing through a missing frame (timeout 0)."""
+    predicts nothing through a missing frame (timeout 0). With compensation, robots whose
+    ``adapter`` puts out unicycle commands (the Kheperas' ``pusher_commands``) are carried
+    forward by them."""
     k = scenario.controller
     if not (k.feature_filter or k.latency_compensation):
         return None
@@ -203,6 +209,9 @@ def _feature_filter(scenario: Scenario, geometry: ObjectGeometry):
         gains, timeout = AlphaBetaGains(alpha=1.0, beta=1.0), 0.0
     system = FeatureFilter(
         period=1.0 / scenario.camera.rate_hz, footprint=geometry.footprint,
+        commands_model=(adapter.GetOutputPort("pusher_commands").Allocate().get_value()
+                        if k.latency_compensation and adapter.HasOutputPort("pusher_commands")
+                        else None),
         params=FeatureFilterParams(gains=gains, timeout=timeout,
                                    compensate=k.latency_compensation,
                                    period=1.0 / scenario.camera.rate_hz),

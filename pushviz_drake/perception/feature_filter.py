@@ -14,8 +14,10 @@ Each frame carries its ``capture_time``. The filter keeps a clock of its own (th
 controller's frame clock) and measures the delay of a frame as clock minus capture time when
 the frame arrives; nothing about the delay is configured. The estimate is for the time
 
-- the clock, with ``compensate`` (each track predicted forward from its last capture time:
-  a Smith-predictor-style compensation with the tracked image velocity), or
+- the clock, with ``compensate`` (a Smith-predictor-style compensation: each pusher
+  carried forward from its last capture time by the robots' own past commands, integrated
+  as a unicycle in the plane chart of the object's homography at that capture time; the
+  object, and a pusher without commands, by its tracked image velocity), or
 - the clock minus the latest measured delay, without (what the latest frame showed, and
   while frames are missing, predicted on at the frame clock).
 
@@ -33,7 +35,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pushviz_drake.core.alpha_beta import AlphaBetaGains, Track, correct, predict, start_track
-from pushviz_drake.core.homography import apply_homography
+from pushviz_drake.core.homography import (
+    apply_homography,
+    invert_homography,
+    map_direction,
+    unmap_direction,
+)
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
 from pushviz_drake.perception.homography_fit import keeps_orientation
@@ -70,13 +77,53 @@ class FilterState(SharedValue):
 
     ``clock`` (s): the controller's frame clock; ``delay`` (s): clock minus capture time of
     the latest frame when it arrived; ``latest``: that frame (its diagnostics are passed on);
-    ``pushers``: one entry per pusher (None: no track)."""
+    ``pushers``: one entry per pusher (None: no track); ``commands``: see
+    :func:`record_commands`."""
 
     clock: float = 0.0
     delay: float = 0.0
     latest: ImageFeatures = ImageFeatures()
     object: TrackedFeature | None = None
     pushers: tuple = (None, None)
+    #: The robots' past commands: (start time (s), ((v_0, omega_0), (v_1, omega_1), ...))
+    #: in m/s and rad/s, each applied until the next one starts, oldest first.
+    commands: tuple = ()
+
+
+#: How far back (s) the command history reaches: longer than any delay worth compensating.
+COMMAND_HISTORY = 2.0
+
+
+def record_commands(state: FilterState, start: float, commands) -> FilterState:
+    """``state`` with the robots' ``commands`` ((v_i, omega_i) per robot, m/s and rad/s)
+    applied from ``start`` (s) on; entries that ended more than ``COMMAND_HISTORY`` before
+    ``start`` are dropped."""
+    history = state.commands + ((float(start), tuple(tuple(map(float, c)) for c in commands)),)
+    while len(history) > 1 and history[1][0] < start - COMMAND_HISTORY:
+        history = history[1:]
+    return replace(state, commands=history)
+
+
+def integrate_unicycle(position, angle: float, segments, t0: float, t1: float):
+    """Position (m) and heading angle (rad) of a unicycle at ``t1``, from ``position`` and
+    ``angle`` at ``t0``, driven by ``segments``: (start time, v (m/s), omega (rad/s)), each
+    until the next one starts (the last until ``t1``); exact arcs. Before the first
+    segment it stands still."""
+    p = np.array(position, dtype=float)
+    for i, (start, v, omega) in enumerate(segments):
+        end = segments[i + 1][0] if i + 1 < len(segments) else math.inf
+        a, b = max(start, t0), min(end, t1)
+        if b <= a:
+            continue
+        dt = b - a
+        if abs(omega) < 1e-9:
+            p += v * dt * np.array([math.cos(angle), math.sin(angle)])
+        else:
+            turned = angle + omega * dt
+            p += (v / omega) * np.array([math.sin(turned) - math.sin(angle),
+                                         math.cos(angle) - math.cos(turned)])
+            angle = turned
+    return p, angle
 
 
 def reference_points(footprint: np.ndarray) -> np.ndarray:
@@ -131,7 +178,7 @@ def fuse(state: FilterState, features: ImageFeatures, params: FeatureFilterParam
             z = np.array([*pusher.position, math.atan2(pusher.heading[1], pusher.heading[0])])
             pushers[i] = _refresh(pushers[i], z, t, clock, params, PUSHER_ANGLES)
     return FilterState(clock=clock, delay=clock - t, latest=features, object=tracked_object,
-                       pushers=tuple(pushers))
+                       pushers=tuple(pushers), commands=state.commands)
 
 
 def estimate_time(state: FilterState, params: FeatureFilterParams) -> float:
@@ -151,13 +198,18 @@ def estimate(state: FilterState, params: FeatureFilterParams, reference: np.ndar
     frame's diagnostics (markers used, reprojection error, corners)."""
     t = estimate_time(state, params)
     pushers = []
-    for tracked in state.pushers:
-        if _fresh(tracked, state, params):
-            x, y, angle = predict(tracked.track, t)
-            pushers.append(PusherFeatures(valid=True, position=np.array([x, y]),
-                                          heading=np.array([math.cos(angle), math.sin(angle)])))
-        else:
+    for i, tracked in enumerate(state.pushers):
+        if not _fresh(tracked, state, params):
             pushers.append(PusherFeatures())
+            continue
+        commanded = _commanded_pusher(state, i, tracked.track, t, reference) \
+            if params.compensate and state.commands else None
+        if commanded is not None:
+            pushers.append(commanded)
+            continue
+        x, y, angle = predict(tracked.track, t)
+        pushers.append(PusherFeatures(valid=True, position=np.array([x, y]),
+                                      heading=np.array([math.cos(angle), math.sin(angle)])))
     latest = state.latest
     out = ImageFeatures(pushers=tuple(pushers) or ImageFeatures().pushers,
                         num_object_markers=latest.num_object_markers,
@@ -172,3 +224,24 @@ def estimate(state: FilterState, params: FeatureFilterParams, reference: np.ndar
         return out
     return replace(out, valid=True, object_homography=H, centre=apply_homography(H, np.zeros(2)),
                    contour=apply_homography(H, footprint))
+
+
+def _commanded_pusher(state: FilterState, robot: int, track, t: float,
+                      reference: np.ndarray) -> PusherFeatures | None:
+    """Pusher ``robot`` at ``t``: its track at its capture time carried forward by the
+    robot's commands over the delay, integrated in the plane chart of the object's
+    homography at that capture time (None without an object track to give the chart)."""
+    if state.object is None:
+        return None
+    H = homography_from_four(reference, predict(state.object.track, track.t).reshape(4, 2))
+    if H is None:
+        return None
+    x, y, angle = track.x
+    heading = np.array([math.cos(angle), math.sin(angle)])
+    p = apply_homography(invert_homography(H), np.array([x, y]))
+    d = unmap_direction(H, p, heading)
+    segments = [(start, *commands[robot]) for start, commands in state.commands
+                if robot < len(commands)]
+    p, plane_angle = integrate_unicycle(p, math.atan2(d[1], d[0]), segments, track.t, t)
+    direction = map_direction(H, p, np.array([math.cos(plane_angle), math.sin(plane_angle)]))
+    return PusherFeatures(valid=True, position=apply_homography(H, p), heading=direction)

@@ -14,6 +14,7 @@ from pushviz_drake.perception.feature_filter import (
     FilterState,
     estimate,
     fuse,
+    record_commands,
     reference_points,
 )
 from pushviz_drake.perception.features import ImageFeatures
@@ -32,6 +33,10 @@ class FeatureFilter(LeafSystem):
 
     - ``features`` (input): ``ImageFeatures`` with their ``capture_time`` (s), held between
       frames (the feature source's output, after the perception faults if any).
+    - ``pusher_commands`` (only with a ``commands_model``): the robots' commands, an object
+      with per-robot ``v`` (m/s) and ``omega`` (rad/s) tuples (``PusherCommands``); kept in
+      the state for the Smith predictor (read by the update only: the output does not
+      depend on it).
     - ``features`` (output): ``ImageFeatures`` estimated by
       :func:`~pushviz_drake.perception.feature_filter.estimate`, stamped with the time they
       are for.
@@ -44,13 +49,19 @@ class FeatureFilter(LeafSystem):
     input only, so it is computed once per frame, not once per plant step.
     """
 
-    def __init__(self, *, period: float, footprint: np.ndarray, params: FeatureFilterParams):
+    def __init__(self, *, period: float, footprint: np.ndarray, params: FeatureFilterParams,
+                 commands_model=None):
         super().__init__()
         self._params = params
         self._footprint = np.asarray(footprint, dtype=float)
         self._reference = reference_points(self._footprint)
         self._input = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
+        )
+        # The robots' commands, read by the update only (the output does not depend on them:
+        # no algebraic loop through the adapter, whose commands depend on the features).
+        self._commands = None if commands_model is None else self.DeclareAbstractInputPort(
+            name="pusher_commands", model_value=AbstractValue.Make(commands_model)
         )
         self._state = self.DeclareAbstractState(AbstractValue.Make(FilterState()))
         self.DeclareInitializationUnrestrictedUpdateEvent(update=self._update)
@@ -72,7 +83,13 @@ class FeatureFilter(LeafSystem):
                     self._reference)
 
     def _update(self, context, state):
-        fused = replace(self._fused(context), clock=context.get_time())
+        fused = self._fused(context)
+        if self._commands is not None:
+            # The commands computed since the last update, applied until this one.
+            commands = self._commands.Eval(context)
+            fused = record_commands(fused, fused.clock,
+                                    tuple(zip(commands.v, commands.omega, strict=True)))
+        fused = replace(fused, clock=context.get_time())
         state.get_mutable_abstract_state(int(self._state)).set_value(fused)
 
     def _calc(self, context, output):
