@@ -10,12 +10,15 @@ import pytest
 from pushviz_drake.core.alpha_beta import AlphaBetaGains
 from pushviz_drake.core.homography import apply_homography
 from pushviz_drake.perception.feature_filter import (
+    COMMAND_HISTORY,
     FeatureFilterParams,
     FilterState,
     estimate,
     estimate_time,
     fuse,
     homography_from_four,
+    integrate_unicycle,
+    record_commands,
     reference_points,
 )
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
@@ -154,3 +157,55 @@ def test_compensation_alone_uses_the_last_finite_difference():
     out = estimate(state, params, REFERENCE, FOOTPRINT)
     assert out.pushers[0].position == pytest.approx([300.0, -500.0 + SPEED * 0.5], abs=1e-9)
     assert out.centre == pytest.approx(_features(0.5).centre, abs=0.05)
+
+
+def test_unicycle_segments_by_hand():
+    # Straight at 1 m/s for 2 s.
+    p, a = integrate_unicycle([0.0, 0.0], 0.0, [(0.0, 1.0, 0.0)], 0.0, 2.0)
+    assert p == pytest.approx([2.0, 0.0]) and a == 0.0
+    # A quarter circle: 1 m/s at pi/2 rad/s for 1 s, radius 2/pi, ends at (r, r) facing +y.
+    p, a = integrate_unicycle([0.0, 0.0], 0.0, [(0.0, 1.0, math.pi / 2)], 0.0, 1.0)
+    assert p == pytest.approx([2 / math.pi, 2 / math.pi]) and a == pytest.approx(math.pi / 2)
+    # Still before the first segment, 1 m along x in [1, 2], then 1 rad on the spot; the
+    # window starting half-way through the first segment sees half of it.
+    segments = [(1.0, 1.0, 0.0), (2.0, 0.0, 1.0)]
+    p, a = integrate_unicycle([0.0, 0.0], 0.0, segments, 0.0, 3.0)
+    assert p == pytest.approx([1.0, 0.0]) and a == pytest.approx(1.0)
+    p, a = integrate_unicycle([0.0, 0.0], 0.0, segments, 1.5, 2.5)
+    assert p == pytest.approx([0.5, 0.0]) and a == pytest.approx(0.5)
+
+
+def test_the_command_history_reaches_back_two_seconds():
+    state = FilterState()
+    for k in range(40):
+        state = record_commands(state, 0.1 * k, ((0.01 * k, 0.0), (0.0, 0.0)))
+    starts = [start for start, _ in state.commands]
+    assert starts[-1] == pytest.approx(3.9)
+    # The entry in force COMMAND_HISTORY before the latest is kept, older ones are not.
+    assert 3.9 - COMMAND_HISTORY - 0.1 - 1e-9 <= starts[0] <= 3.9 - COMMAND_HISTORY + 1e-9
+    assert starts[1] > 3.9 - COMMAND_HISTORY - 1e-9
+
+
+def test_compensation_carries_a_pusher_by_its_commands():
+    # The object still; pusher 0 at rest in the frames, which are 0.3 s old, while it was
+    # commanded 0.05 m/s straight on for the last 0.3 s: the estimate puts it 15 mm on along
+    # its heading, i.e. 15 px at the homography's 1000 px/m, heading unchanged.
+    params = FeatureFilterParams(compensate=True)
+    H = _homography(600.0, -400.0, 0.0)
+    H[2] = [0.0, 0.0, 1.0]  # no perspective: 1000 px/m everywhere
+    heading = np.array([math.cos(0.4), math.sin(0.4)])
+    pusher = PusherFeatures(valid=True, position=np.array([300.0, -500.0]), heading=heading)
+    state = FilterState()
+    for k in range(20):
+        clock = 0.1 * k
+        frame = ImageFeatures(valid=True, object_homography=H, pushers=(pusher, pusher),
+                              capture_time=clock - 0.3)
+        state = fuse(replace(state, clock=clock), frame, params, REFERENCE)
+        state = record_commands(state, clock, ((0.05 if clock >= 1.6 else 0.0, 0.0),
+                                               (0.0, 0.0)))
+    state = replace(state, clock=2.0)
+    state = fuse(state, replace(frame, capture_time=1.7), params, REFERENCE)
+    out = estimate(state, params, REFERENCE, FOOTPRINT)
+    assert out.pushers[0].position == pytest.approx([300.0, -500.0] + 15.0 * heading, abs=1e-6)
+    assert out.pushers[0].heading == pytest.approx(heading, abs=1e-9)
+    assert out.pushers[1].position == pytest.approx([300.0, -500.0], abs=1e-6)
