@@ -230,10 +230,11 @@ class ControllerConfig:
     #: dropped frames for up to filter_timeout seconds.
     feature_filter: bool = False
     #: Latency compensation: the features predicted forward over each frame's delay, measured
-    #: as the controller's frame clock minus the frame's capture time (with the filter's
-    #: tracked image velocity; without feature_filter the rate is the last finite difference
-    #: and nothing is predicted through dropped frames).
-    latency_compensation: bool = False
+    #: as the controller's frame clock minus the frame's capture time: the Kheperas by their
+    #: own past commands (a Smith predictor), the object and the arms' tips by the tracked
+    #: image velocity (without feature_filter the last finite difference, and nothing is
+    #: predicted through dropped frames).
+    latency_compensation: bool = True
     #: The filter's gains (0, 1]: alpha on the position, beta on the rate.
     filter_alpha: float = 0.5
     filter_beta: float = 0.15
