@@ -28,6 +28,9 @@ def test_fields_of_each_type_are_set_on_a_copy():
     ("controller.strict_gains=maybe", "is not a bool"),
     ("controller.planner=magic", "controller.planner: must be one of"),
     ("camera=1", "only number, true/false and text fields"),
+    ("controller.filter_alpha=0", r"controller.filter_alpha: must be in \(0, 1\]"),
+    ("controller.filter_beta=1.5", r"controller.filter_beta: must be in \(0, 1\]"),
+    ("controller.filter_timeout=-1", "controller.filter_timeout: must be >= 0"),
 ])
 def test_a_bad_assignment_is_one_clear_error(assignment, message):
     with pytest.raises(ScenarioError, match=message):
