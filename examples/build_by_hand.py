@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from pushviz_drake.controller import ObjectGeometry, target_features
+from pushviz_drake.controller import AddFeatureFilter, ObjectGeometry, target_features
 from pushviz_drake.evaluation.metrics import pose_errors
 from pushviz_drake.robots import robot_kind
 from pushviz_drake.scenario import without_ground_truth
@@ -80,7 +80,10 @@ def build(scenario, *, log_period: float):
     )
     adapter = builder.AddSystem(kind.make_adapter(seen, footprint=geometry.footprint))
 
-    features = source.GetOutputPort("features")
+    # The feature filter and latency compensation (docs/feature_filter.md), as the scenario's
+    # controller section asks: the features' users read its output.
+    features = AddFeatureFilter(builder, seen, footprint=geometry.footprint,
+                                features=source.GetOutputPort("features"), adapter=adapter)
     for system in (selector, servo, adapter):
         builder.Connect(features, system.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), servo.GetInputPort("selection"))

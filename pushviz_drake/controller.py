@@ -150,12 +150,10 @@ def MakePushController(  # noqa: N802
         builder.AddSystem(faults)
         builder.Connect(features, faults.get_input_port())
         features = faults.get_output_port()
-    adapter = kind.make_adapter(scenario, footprint=geometry.footprint)
-    feature_filter = _feature_filter(scenario, geometry, adapter)
-    if feature_filter is not None:
-        builder.AddSystem(feature_filter)
-        builder.Connect(features, feature_filter.GetInputPort("features"))
-        features = feature_filter.get_output_port()
+    adapter = builder.AddSystem(kind.make_adapter(scenario, footprint=geometry.footprint))
+    adapter.set_name("adapter")
+    features = AddFeatureFilter(builder, scenario, footprint=geometry.footprint,
+                                features=features, adapter=adapter)
 
     selector = builder.AddSystem(DirectionAndPointSelector(
         params=SelectorParams.from_scenario(scenario, pusher_radius=kind.pusher_radius(scenario)),
@@ -166,17 +164,12 @@ def MakePushController(  # noqa: N802
         VisualServoController(params=ServoParams.from_scenario(scenario), target_features=target)
     )
     servo.set_name("servo")
-    builder.AddSystem(adapter)
-    adapter.set_name("adapter")
     for system in (selector, servo, adapter):
         builder.Connect(features, system.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), servo.GetInputPort("selection"))
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(servo.GetOutputPort("servo"), adapter.GetInputPort("servo"))
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
-    if feature_filter is not None and feature_filter.HasInputPort("pusher_commands"):
-        builder.Connect(adapter.GetOutputPort("pusher_commands"),
-                        feature_filter.GetInputPort("pusher_commands"))
     for name in kind.command_ports:
         builder.ExportOutput(adapter.GetOutputPort(name), name)
     for name in kind.feedback_ports:
@@ -190,16 +183,17 @@ def MakePushController(  # noqa: N802
                           servo=servo, adapter=adapter, target_features=target)
 
 
-def _feature_filter(scenario: Scenario, geometry: ObjectGeometry, adapter):
-    """The feature filter (``controller.feature_filter``) and/or latency compensation
-    (``controller.latency_compensation``); None with both off. Compensation alone keeps the
-    features as measured (alpha = beta = 1: the rate is the last finite difference) and
-    predicts nothing through a missing frame (timeout 0). With compensation, robots whose
-    ``adapter`` puts out unicycle commands (the Kheperas' ``pusher_commands``) are carried
-    forward by them."""
+def AddFeatureFilter(builder, scenario: Scenario, *, footprint, features, adapter):  # noqa: N802
+    """Add the feature filter (``controller.feature_filter``) and/or latency compensation
+    (``controller.latency_compensation``) to ``builder``, fed by the ``features`` output
+    port and, for compensation, by the ``adapter``'s unicycle commands (the Kheperas'
+    ``pusher_commands``: those robots are carried forward by them); returns the output port
+    the features' users read: the filter's, or ``features`` itself with both switches off.
+    Compensation alone keeps the features as measured (alpha = beta = 1: the rate is the last
+    finite difference) and predicts nothing through a missing frame (timeout 0)."""
     k = scenario.controller
     if not (k.feature_filter or k.latency_compensation):
-        return None
+        return features
     if k.feature_filter:
         gains, timeout = AlphaBetaGains(
             alpha=k.filter_alpha, beta=k.filter_beta, gate=FILTER_GATE_PX,
@@ -207,17 +201,20 @@ def _feature_filter(scenario: Scenario, geometry: ObjectGeometry, adapter):
         ), k.filter_timeout
     else:
         gains, timeout = AlphaBetaGains(alpha=1.0, beta=1.0), 0.0
-    system = FeatureFilter(
-        period=1.0 / scenario.camera.rate_hz, footprint=geometry.footprint,
-        commands_model=(adapter.GetOutputPort("pusher_commands").Allocate().get_value()
-                        if k.latency_compensation and adapter.HasOutputPort("pusher_commands")
-                        else None),
+    commands = (adapter.GetOutputPort("pusher_commands")
+                if k.latency_compensation and adapter.HasOutputPort("pusher_commands") else None)
+    period = 1.0 / scenario.camera.rate_hz
+    system = builder.AddSystem(FeatureFilter(
+        period=period, footprint=footprint,
+        commands_model=None if commands is None else commands.Allocate().get_value(),
         params=FeatureFilterParams(gains=gains, timeout=timeout,
-                                   compensate=k.latency_compensation,
-                                   period=1.0 / scenario.camera.rate_hz),
-    )
+                                   compensate=k.latency_compensation, period=period),
+    ))
     system.set_name("feature_filter")
-    return system
+    builder.Connect(features, system.GetInputPort("features"))
+    if commands is not None:
+        builder.Connect(commands, system.GetInputPort("pusher_commands"))
+    return system.GetOutputPort("features")
 
 
 def _perception_faults(scenario: Scenario, geometry: ObjectGeometry):
