@@ -60,6 +60,8 @@ class PushController:
     servo: VisualServoController
     adapter: object
     target_features: ImageFeatures
+    #: The FeatureFilter between the features and their users (None with both switches off).
+    feature_filter: object = None
 
 
 @dataclass(frozen=True)
@@ -179,8 +181,11 @@ def MakePushController(  # noqa: N802
     builder.ExportOutput(selector.GetOutputPort("selection"), "selection")
     diagram = builder.Build()
     diagram.set_name("controller")
+    feature_filter = features.get_system()
     return PushController(diagram=diagram, feature_source=source, selector=selector,
-                          servo=servo, adapter=adapter, target_features=target)
+                          servo=servo, adapter=adapter, target_features=target,
+                          feature_filter=feature_filter
+                          if isinstance(feature_filter, FeatureFilter) else None)
 
 
 def AddFeatureFilter(builder, scenario: Scenario, *, footprint, features, adapter):  # noqa: N802

@@ -225,18 +225,18 @@ class ControllerConfig:
     turn_radius_factor: float = 1.25
     #: Drift-, stall- and leg-caused replans at most (``auto``); then a stall stops.
     max_replans: int = 8
-    #: Feature filter (docs/scenario.md): a constant-velocity alpha-beta filter on the
-    #: object's and pushers' image features that smooths corner noise and predicts through
-    #: dropped frames for up to filter_timeout seconds.
-    feature_filter: bool = False
+    #: Feature filter (docs/feature_filter.md): a constant-velocity alpha-beta filter on the
+    #: object's and pushers' image features that predicts through dropped frames for up to
+    #: filter_timeout seconds and, with filter_alpha < 1, smooths corner noise.
+    feature_filter: bool = True
     #: Latency compensation: the features predicted forward over each frame's delay, measured
     #: as the controller's frame clock minus the frame's capture time: the Kheperas by their
     #: own past commands (a Smith predictor), the object and the arms' tips by the tracked
     #: image velocity (without feature_filter the last finite difference, and nothing is
     #: predicted through dropped frames).
     latency_compensation: bool = True
-    #: The filter's gains (0, 1]: alpha on the position, beta on the rate.
-    filter_alpha: float = 0.5
+    #: The filter's gains (0, 1]: alpha on the position (1: as measured), beta on the rate.
+    filter_alpha: float = 1.0
     filter_beta: float = 0.15
     filter_timeout: float = 0.5
     #: ``pushviz run`` checks these gains against the stability conditions (26), (29), (45),

@@ -139,11 +139,16 @@ def test_the_controller_half_sees_only_the_camera_port_and_the_robots_own_feedba
             assert not source_port.startswith(("ground_truth", "evaluation")), source_port
     c = built.controller
     inside = {c.selector, c.servo, c.adapter}
+    # The feature filter (on by default) sits between the features and their users; it is
+    # fed by the feature source and by the adapter's commands only.
+    assert c.feature_filter is not None
     fed = 0
     for (source, _), (sink, port) in _connections(controller):
         if sink in inside:
             fed += 1
-            assert source in inside | {c.feature_source}, f"{sink.get_name()}.{port}"
+            assert source in inside | {c.feature_filter}, f"{sink.get_name()}.{port}"
+        if sink is c.feature_filter:
+            assert source in (c.feature_source, c.adapter), f"feature_filter.{port}"
     # features x3, selection x2, servo, reselect.
     assert fed == 7
     if mode == "rendered":
