@@ -19,6 +19,9 @@ PROJECTED_TIMEOUT = 600
 #: The leg logic whose stall recovery the re-selection tests count: the paper's one leg,
 #: re-chosen from the current image after each stall.
 SINGLE_LEG = "paper"
+#: Dropped frames (20 %) the feature filter bridges: at most this long unseen in a run (s);
+#: without the filter the Fig. 12 run is unseen for more than 1 s.
+MAX_UNSEEN_WITH_FILTER = 0.5
 
 
 def _fig12(mode="projected", **faults):
@@ -62,8 +65,12 @@ def test_image_point_and_frame_faults_still_park_the_box(faults):
     result = run_scenario(_fig12(**faults))
     _assert_parks(result)
     assert result.metrics["termination"] == "converged"
-    if "occluder_width_px" in faults or "drop_rate" in faults:
+    if "occluder_width_px" in faults:
         assert result.metrics["unseen_s"] > 1.0  # the fault did hide things
+    if "drop_rate" in faults:
+        # The feature filter (controller.feature_filter, on by default) predicts through the
+        # dropped frames: the robots never go without the object and each other.
+        assert result.metrics["unseen_s"] < MAX_UNSEEN_WITH_FILTER
 
 
 @pytest.mark.slow
