@@ -5,7 +5,10 @@ object's own geometry (footprint and marker layout, in its own frame) and the ro
 layouts: the feature source (the OpenCV extractor on ``camera.rgb_image``, or the reader of
 ``camera.marker_corners``), the perception faults when the scenario asks for them (dropped
 frames, latency, corner noise: they stand for the detector and the image pipeline, so they act
-where those do, between the feature source and its users), the direction and pushing-point
+where those do, between the feature source and its users), the feature filter and latency
+compensation when the scenario turns them on (``controller.feature_filter``,
+``controller.latency_compensation``: :mod:`pushviz_drake.perception.feature_filter`, after the
+faults, in front of every user of the features), the direction and pushing-point
 selector (Secs. 4-5; with ``controller.planner: auto`` it also plans and sequences the legs,
 :mod:`pushviz_drake.core.manoeuvre`), the visual servo (24)-(25), (42)-(44), and the robot
 kind's pusher adapter. It has no access to ground truth, the camera's pose or intrinsics: its
@@ -25,7 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
+from pushviz_drake.core.alpha_beta import AlphaBetaGains
 from pushviz_drake.perception.extract import MarkerDetector, extract_features, features_from_corners
+from pushviz_drake.perception.feature_filter import FeatureFilterParams
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.perception.images import TargetImageError
 from pushviz_drake.robots import robot_kind
@@ -37,6 +42,12 @@ from pushviz_drake.systems.controller import (
     ServoParams,
     VisualServoController,
 )
+from pushviz_drake.systems.feature_filter import FeatureFilter
+
+#: The feature filter's gates: a residual beyond them (a marker found again far from its
+#: track) restarts the track (px; rad for a pusher's heading).
+FILTER_GATE_PX = 40.0
+FILTER_ANGLE_GATE = 1.0
 
 
 @dataclass
@@ -49,6 +60,8 @@ class PushController:
     servo: VisualServoController
     adapter: object
     target_features: ImageFeatures
+    #: The FeatureFilter between the features and their users (None with both switches off).
+    feature_filter: object = None
 
 
 @dataclass(frozen=True)
@@ -139,6 +152,10 @@ def MakePushController(  # noqa: N802
         builder.AddSystem(faults)
         builder.Connect(features, faults.get_input_port())
         features = faults.get_output_port()
+    adapter = builder.AddSystem(kind.make_adapter(scenario, footprint=geometry.footprint))
+    adapter.set_name("adapter")
+    features = AddFeatureFilter(builder, scenario, footprint=geometry.footprint,
+                                features=features, adapter=adapter)
 
     selector = builder.AddSystem(DirectionAndPointSelector(
         params=SelectorParams.from_scenario(scenario, pusher_radius=kind.pusher_radius(scenario)),
@@ -149,8 +166,6 @@ def MakePushController(  # noqa: N802
         VisualServoController(params=ServoParams.from_scenario(scenario), target_features=target)
     )
     servo.set_name("servo")
-    adapter = builder.AddSystem(kind.make_adapter(scenario, footprint=geometry.footprint))
-    adapter.set_name("adapter")
     for system in (selector, servo, adapter):
         builder.Connect(features, system.GetInputPort("features"))
     builder.Connect(selector.GetOutputPort("selection"), servo.GetInputPort("selection"))
@@ -166,8 +181,45 @@ def MakePushController(  # noqa: N802
     builder.ExportOutput(selector.GetOutputPort("selection"), "selection")
     diagram = builder.Build()
     diagram.set_name("controller")
+    feature_filter = features.get_system()
     return PushController(diagram=diagram, feature_source=source, selector=selector,
-                          servo=servo, adapter=adapter, target_features=target)
+                          servo=servo, adapter=adapter, target_features=target,
+                          feature_filter=feature_filter
+                          if isinstance(feature_filter, FeatureFilter) else None)
+
+
+def AddFeatureFilter(builder, scenario: Scenario, *, footprint, features, adapter):  # noqa: N802
+    """Add the feature filter (``controller.feature_filter``) and/or latency compensation
+    (``controller.latency_compensation``) to ``builder``, fed by the ``features`` output
+    port and, for compensation, by the ``adapter``'s unicycle commands (the Kheperas'
+    ``pusher_commands``: those robots are carried forward by them); returns the output port
+    the features' users read: the filter's, or ``features`` itself with both switches off.
+    Compensation alone keeps the features as measured (alpha = beta = 1: the rate is the last
+    finite difference) and predicts nothing through a missing frame (timeout 0)."""
+    k = scenario.controller
+    if not (k.feature_filter or k.latency_compensation):
+        return features
+    if k.feature_filter:
+        gains, timeout = AlphaBetaGains(
+            alpha=k.filter_alpha, beta=k.filter_beta, gate=FILTER_GATE_PX,
+            angle_gate=FILTER_ANGLE_GATE,
+        ), k.filter_timeout
+    else:
+        gains, timeout = AlphaBetaGains(alpha=1.0, beta=1.0), 0.0
+    commands = (adapter.GetOutputPort("pusher_commands")
+                if k.latency_compensation and adapter.HasOutputPort("pusher_commands") else None)
+    period = 1.0 / scenario.camera.rate_hz
+    system = builder.AddSystem(FeatureFilter(
+        period=period, footprint=footprint,
+        commands_model=None if commands is None else commands.Allocate().get_value(),
+        params=FeatureFilterParams(gains=gains, timeout=timeout,
+                                   compensate=k.latency_compensation, period=period),
+    ))
+    system.set_name("feature_filter")
+    builder.Connect(features, system.GetInputPort("features"))
+    if commands is not None:
+        builder.Connect(commands, system.GetInputPort("pusher_commands"))
+    return system.GetOutputPort("features")
 
 
 def _perception_faults(scenario: Scenario, geometry: ObjectGeometry):
