@@ -153,8 +153,19 @@ class Plan:
 
     @property
     def face_switches(self) -> int:
-        return sum(1 for a, b in zip(self.legs, self.legs[1:], strict=False)
-                   if (a.axis, a.forward, a.turn) != (b.axis, b.forward, b.turn))
+        return face_switches(self.legs)
+
+
+def face_switches(legs) -> int:
+    """How often consecutive legs change face (a turn in place counts as a face of its own):
+    the pushers' trips round the object."""
+    return sum(1 for a, b in zip(legs, legs[1:], strict=False)
+               if (a.axis, a.forward, a.turn) != (b.axis, b.forward, b.turn))
+
+
+def legs_cost(legs) -> float:
+    """The price of a plan's legs: their lengths plus ``SWITCH_COST`` per face switch."""
+    return sum(leg.length for leg in legs) + SWITCH_COST * face_switches(legs)
 
 
 def rigid_pose(H_from: np.ndarray, H_to: np.ndarray) -> np.ndarray:
@@ -314,7 +325,7 @@ def plan_manoeuvre(
                 if not checker.path_valid(poses, axis):
                     continue
                 legs = _legs(poses, index, axis, settings.min_leg)
-                cost = sum(leg.length for leg in legs) + SWITCH_COST * (len(legs) - 1)
+                cost = legs_cost(legs)
                 if best is None or cost < best[0]:
                     best = (cost, legs, direct_only)
         if best is not None:

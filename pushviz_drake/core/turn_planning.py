@@ -37,6 +37,7 @@ from pushviz_drake.core.planning import (
     PushAxis,
     _legs,
     final_approach,
+    legs_cost,
     make_checker,
     plan_manoeuvre,
 )
@@ -51,13 +52,6 @@ PIVOT_CHECKS = 6
 MIN_TURN = math.radians(10.0)
 #: Points tried on each final push's line (``PIVOT_SPACING`` apart, see :func:`line_points`).
 LINE_POINTS = 12
-
-
-def legs_cost(legs) -> float:
-    """The price of a plan's legs: their lengths plus ``SWITCH_COST`` per face switch."""
-    switches = sum(1 for a, b in zip(legs, legs[1:], strict=False)
-                   if (a.axis, a.forward, a.turn) != (b.axis, b.forward, b.turn))
-    return sum(leg.length for leg in legs) + SWITCH_COST * switches
 
 
 def plan_with_turns(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
@@ -191,6 +185,7 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
                                [0.0], [a[3][0, 2] for a in approaches]])
     cars = [CarSpace(axis, workspace) for axis in axes]
     start = [car.state(np.zeros(3)) for car in cars]
+    ends = [cars[index].state(approach[0]) for index, _, _, approach in approaches]
     n_p, n_h = len(pivots), len(headings)
     # Cheapest way in (over the axes) and out (over the final approaches) per pivot, heading.
     into = np.full((n_p, n_h), np.inf)
@@ -199,17 +194,16 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
     out_choice = np.zeros((n_p, n_h), dtype=int)
     for i, c in enumerate(pivots):
         for j, yaw in enumerate(headings):
-            pose = (c[0], c[1], yaw)
+            here = [car.state((c[0], c[1], yaw)) for car in cars]
             for k, car in enumerate(cars):
-                d = car.distance(start[k], car.state(pose))
+                d = car.distance(start[k], here[k])
                 if d > 1e-9 and d < settings.min_leg:
                     continue  # a stub of a leg: the pivot at the start itself covers it
                 d = 0.0 if d <= 1e-9 else d + SWITCH_COST
                 if d < into[i, j]:
                     into[i, j], into_axis[i, j] = d, k
-            for m, (index, _, _, approach) in enumerate(approaches):
-                car = cars[index]
-                d = car.distance(car.state(pose), car.state(approach[0]))
+            for m, (index, _, _, _) in enumerate(approaches):
+                d = cars[index].distance(here[index], ends[m])
                 if d < out[i, j]:
                     out[i, j], out_choice[i, j] = d, m
     dyaw = np.abs(wrap_angle(headings[None, :] - headings[:, None]))

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushviz_drake.core.angles import motion_frame_axes, signed_angle
+from pushviz_drake.core.planning import rigid_pose
 from pushviz_drake.core.polygon import face_normals
 from pushviz_drake.core.push_points import NoPushingRegionError, PushPoints
 from pushviz_drake.core.selection import Selection, image_state_for
@@ -157,8 +158,7 @@ def turn_command(H: np.ndarray, H_goal: np.ndarray, selection: Selection, *,
     ``H``) to the goal image (``H_goal``), the rigid part of H^-1 H_goal, and the turn rate
     (rad/s) :func:`turn_rate` gives it, capped so that the pushing point farther from G moves
     at ``TURN_SPEED_FRACTION`` of ``max_speed`` (m/s)."""
-    M = np.linalg.solve(np.asarray(H, dtype=float), np.asarray(H_goal, dtype=float))
-    error = math.atan2(M[1, 0] - M[0, 1], M[0, 0] + M[1, 1])
+    error = float(rigid_pose(H, H_goal)[2])
     lever = max(float(np.linalg.norm(selection.push.P_L)),
                 float(np.linalg.norm(selection.push.P_R)))
     return turn_rate(error, max_rate=TURN_SPEED_FRACTION * max_speed / lever), error

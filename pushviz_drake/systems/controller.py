@@ -445,7 +445,6 @@ class VisualServoController(LeafSystem):
         super().__init__()
         self._target = target_features
         self._params = params
-        self._gains = params.gains
         self._rho_tolerance = params.rho_tolerance
         self._phi_tolerance = params.phi_tolerance
         period = params.period
@@ -491,7 +490,7 @@ class VisualServoController(LeafSystem):
                                  self._params)
         if converged:
             command = ObjectCommand(0.0, 0.0, command.v_raw, command.omega_raw, True, 0.0)
-        g = self._gains
+        g = self._params.gains
         try:
             value = lyapunov_value(geometry.state, k_rho=g.k_rho, k_alpha=g.k_alpha,
                                    k_phi=g.k_phi)

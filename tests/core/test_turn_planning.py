@@ -12,11 +12,12 @@ from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.planning import (
     NoPlanError,
     PlanSettings,
+    legs_cost,
     make_checker,
     plan_manoeuvre,
     push_axes,
 )
-from pushviz_drake.core.turn_planning import legs_cost, pivot_points, plan_with_turns
+from pushviz_drake.core.turn_planning import pivot_points, plan_with_turns
 from pushviz_drake.core.turning import turn_room_radius
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
