@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
+from pushviz_drake.core.end_game import end_game_legs
 from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import (
@@ -109,14 +110,20 @@ class PlannerContext:
 
 
 def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
-              paper=None) -> tuple[Plan, bool]:
-    """A plan from the image now to the target image, and whether it is the paper's single leg:
-    when the law would take the object to the target on the paper selection ``paper`` alone
-    (``context.paper_path``) and the object stays inside the workspace all the way, that is
-    the plan. Raises NoPlanError."""
+              paper=None, *, end_game: bool = False) -> tuple[Plan, bool]:
+    """A plan from the image now to the target image, and whether it is the paper's single leg.
+    With ``end_game`` (a stall), close to the target the end game's legs are the plan
+    (:func:`~pushviz_drake.core.end_game.end_game_legs`). Else, when the law would take the
+    object to the target on the paper selection ``paper`` alone (``context.paper_path``) and
+    the object stays inside the workspace all the way, that is the plan. Raises NoPlanError."""
     goal = rigid_pose(H_now, H_target)
     workspace = plane_polygon(H_now, context.workspace_px)
     axes = context.axes()
+    if end_game:
+        legs = end_game_legs(goal, context.footprint, workspace, axes, context.plan_settings)
+        if legs is not None:
+            return Plan(legs=legs, axes=tuple(axes), goal=goal, direct=False,
+                        planning_time=0.0), False
     if paper is not None and context.paper_path is not None:
         single = paper_leg(context, H_now, H_target, paper, goal, workspace, axes)
         if single is not None:
@@ -160,13 +167,13 @@ def leg_record(state: Manoeuvre, H_target: np.ndarray, time_s: float) -> LegReco
 
 
 def replan(context: PlannerContext, state: Manoeuvre, H_now, H_target, time_s: float,
-           *, paper=None, counted: bool = True) -> Manoeuvre:
+           *, paper=None, counted: bool = True, end_game: bool = False) -> Manoeuvre:
     """``state`` with a new plan from the image now (its first leg recorded), or with
-    ``infeasible`` set when there is none."""
+    ``infeasible`` set when there is none (``paper``, ``end_game``: as :func:`make_plan`)."""
     t0 = time.perf_counter()
     replans = state.replans + (1 if counted else 0)
     try:
-        plan, single = make_plan(context, H_now, H_target, paper)
+        plan, single = make_plan(context, H_now, H_target, paper, end_game=end_game)
     except NoPlanError as e:
         return dataclasses.replace(
             state, plan=None, H_plan=None, replans=replans, infeasible=str(e),
@@ -269,8 +276,15 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
                             message="no plan; one leg, as (42) allows")
         return _leg_step(context, select, m, H, H_t, t, new_face=True)
     if stall:
-        return _leg_step(context, select, replan(context, m, H, H_t, t), H, H_t, t,
-                         new_face=True)
+        # Close to the target the end game finishes (a turn in place, a straight leg onto
+        # it); else the paper's own leg from here, when the law would park the object on
+        # it; else a new plan.
+        paper = _paper_choice(select, H, H_t)
+        m = replan(context, m, H, H_t, t, paper=paper, end_game=True)
+        if m.paper_leg:
+            return AutoStep(m, "leg", selection=paper, new_face=True,
+                            message=f"one leg (replan {m.replans})")
+        return _leg_step(context, select, m, H, H_t, t, new_face=True)
     if m.paper_leg:
         return AutoStep(m, "wait")
     m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
@@ -286,6 +300,15 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     if goal is H_t and homing_ready:
         return AutoStep(m, "home")
     return AutoStep(m, "follow", goal=None if goal is H_t else goal)
+
+
+def _paper_choice(select, H, H_t):
+    """The selector's own choice (the paper's leg) from ``H`` to ``H_t``; None when it has none
+    (G on its target)."""
+    try:
+        return select(H, H_t, None)
+    except ValueError:
+        return None
 
 
 def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:

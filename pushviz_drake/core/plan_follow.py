@@ -39,8 +39,11 @@ class FollowSettings:
     home_distance: float = 0.3
     #: Weight (m per rad) of the heading in the distance to a path sample.
     heading_weight: float = 0.2
-    #: A turn in place is done within this yaw (rad) of its goal.
+    #: A turn in place is done within this yaw (rad) of its goal; one just before the last leg
+    #: within ``final_turn_tolerance`` (the short final push has little room to take out what
+    #: is left).
     turn_tolerance: float = math.radians(2.0)
+    final_turn_tolerance: float = math.radians(0.5)
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,9 @@ def follow_step(plan: Plan, progress: Progress, pose: np.ndarray,
     """The goal for this frame and the event, from the object's pose now (in P)."""
     leg = plan.legs[progress.leg]
     if leg.turn:
-        return _turn_step(leg, progress, pose, settings)
+        last = progress.leg == len(plan.legs) - 2
+        return _turn_step(leg, progress, pose, settings.final_turn_tolerance if last
+                          else settings.turn_tolerance, settings.drift_distance)
     last = progress.leg == len(plan.legs) - 1
     index, d_pos, d_yaw = nearest_on_leg(leg, pose, progress.arc, settings.heading_weight)
     arc = max(progress.arc, float(leg.arc[index]))
@@ -113,14 +118,15 @@ def end_tangent(leg) -> np.ndarray:
     return d / n if n > 1e-9 else np.zeros(2)
 
 
-def _turn_step(leg, progress: Progress, pose: np.ndarray, settings: FollowSettings) -> FollowStep:
-    """Following a turn in place: its goal is its end pose; it is done within
-    ``turn_tolerance`` of the goal's yaw (a turn is never the last leg) and drifts when G has
-    moved ``drift_distance`` off the pivot."""
+def _turn_step(leg, progress: Progress, pose: np.ndarray, tolerance: float,
+               drift_distance: float) -> FollowStep:
+    """Following a turn in place: its goal is its end pose; it is done within ``tolerance`` of
+    the goal's yaw (a turn is never the last leg) and drifts when G has moved
+    ``drift_distance`` off the pivot."""
     error = abs(float(wrap_angle(leg.goal[2] - pose[2])))
     arc = max(progress.arc, leg.length - TURN_ARC * error)
-    if error < settings.turn_tolerance:
+    if error < tolerance:
         return FollowStep(Progress(progress.leg + 1, 0.0), None, "leg done")
-    if math.hypot(*(pose[:2] - leg.goal[:2])) > settings.drift_distance:
+    if math.hypot(*(pose[:2] - leg.goal[:2])) > drift_distance:
         return FollowStep(Progress(progress.leg, arc), None, "drift")
     return FollowStep(Progress(progress.leg, arc), leg.goal.copy(), "follow")

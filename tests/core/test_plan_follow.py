@@ -107,7 +107,15 @@ def test_a_turn_in_place_aims_at_its_end_pose_and_ends_within_its_tolerance():
     np.testing.assert_allclose(step.goal, [0.0, 0.0, math.radians(90.0)])
     # Progress is the angle turned, as arc: what the stall test watches.
     assert step.progress.arc == pytest.approx(TURN_ARC * math.radians(30.0))
-    done = follow_step(plan, step.progress, np.array([0.01, 0.0, math.radians(89.0)]), SETTINGS)
+    # Just before the last leg a turn ends within final_turn_tolerance (0.5 deg), elsewhere
+    # within turn_tolerance (2 deg).
+    near = np.array([0.01, 0.0, math.radians(89.0)])
+    assert follow_step(plan, step.progress, near, SETTINGS).event == "follow"
+    closer = np.array([0.01, 0.0, math.radians(89.7)])
+    done = follow_step(plan, step.progress, closer, SETTINGS)
+    assert done.event == "leg done" and done.progress == Progress(1, 0.0)
+    longer = _plan(turn, _straight_leg(0.5), _straight_leg(0.5))
+    done = follow_step(longer, step.progress, near, SETTINGS)
     assert done.event == "leg done" and done.progress == Progress(1, 0.0)
     # G pushed off the pivot by more than the drift distance: plan again.
     off = np.array([SETTINGS.drift_distance + 0.01, 0.0, math.radians(60.0)])
