@@ -206,6 +206,11 @@ class ControllerConfig:
     lost_timeout: float = 5.0
     stall_decrease: float = 0.05
     max_reselections: int = 3
+    #: An object that has not moved more than still_distance (m; its centre and its farthest
+    #: corner, measured through its homography) over cannot_move_time seconds of pushing,
+    #: summed over re-selections, halts the robots with stop reason "cannot move" (0: never).
+    cannot_move_time: float = 10.0
+    still_distance: float = 0.005
     #: What drives the legs: "auto" (a plan of legs from the first image and the target
     #: image: pushed faces, turns in place, face switches, intermediate image goals,
     #: replanned after a stall or a drift off the plan; the paper's single leg whenever that

@@ -260,6 +260,8 @@ def validate_scenario(s: Scenario) -> None:
     _require(k.aim_ahead >= 0, "controller.aim_ahead", "must be >= 0")
     _require(0 < k.stall_decrease < 1, "controller.stall_decrease", "must be in (0, 1)")
     _require(k.max_reselections >= 0, "controller.max_reselections", "must be >= 0")
+    _require(k.cannot_move_time >= 0, "controller.cannot_move_time", "must be >= 0 (0: never)")
+    _require(k.still_distance > 0, "controller.still_distance", "must be positive")
     _require(k.planner in PLANNERS, "controller.planner",
              f"must be one of {', '.join(PLANNERS)}")
     _require(k.workspace_margin_px >= 0, "controller.workspace_margin_px", "must be >= 0")

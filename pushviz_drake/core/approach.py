@@ -43,8 +43,9 @@ class Phase(IntEnum):
 
 #: Why the pushers were halted (telemetry ``stop_reason``, an index into this): not halted, a
 #: stall with no re-selection left, the object or a pusher out of sight for longer than
-#: the adapter's lost_timeout, or no plan to the target (the ``auto`` planner).
-STOP_REASONS = ("", "stalled", "lost sight", "infeasible")
+#: the adapter's lost_timeout, no plan to the target (the ``auto`` planner), or the object
+#: not moving while pushed (:class:`~pushviz_drake.core.stall.StillTest`).
+STOP_REASONS = ("", "stalled", "lost sight", "infeasible", "cannot move")
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,8 @@ falling by a fraction ``stall_decrease`` over ``stall_window`` seconds, :mod:`.s
 pushers to ``RETREAT`` and asks for a new selection; once they are clear and the new selection
 is there, the approach starts again from ``TRAVEL``. After ``max_reselections`` re-selections a
 further stall ends in ``STOPPED``, and so does losing sight of the object or of a pusher for
-more than ``lost_timeout`` seconds. Which pusher takes P_L (its role) is decided once every
+more than ``lost_timeout`` seconds, and pushing an object that does not move (``StillTest``:
+"cannot move"). Which pusher takes P_L (its role) is decided once every
 pusher is seen, and decided again after each re-selection.
 
 Everything here is in the object frame O (metres) or in image units as given; no camera model.
@@ -27,7 +28,7 @@ from pushviz_drake.core.approach import (
     approach_targets,
     assign_pushers,
 )
-from pushviz_drake.core.stall import StallWindow, stall_step
+from pushviz_drake.core.stall import StallWindow, StillTest, StillWindow, stall_step, still_step
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class PhaseState:
     last_seen: float | None
     #: Why STOPPED was entered: one of ``STOP_REASONS`` ("" while not stopped).
     stop_reason: str
+    #: The cannot-move test's window (None: not started).
+    still: StillWindow | None = None
 
     @classmethod
     def initial(cls) -> PhaseState:
@@ -83,6 +86,10 @@ class Frame:
     infeasible: bool = False
     #: ``lyapunov`` is the planner's path left, not V (the stall window restarts on a change).
     planned: bool = False
+    #: The object's homography (None: not seen) and whether the pushers push it in this
+    #: frame's commands (for the cannot-move test).
+    object_homography: np.ndarray | None = None
+    pushing: bool = False
 
 
 def sight_lost(last_seen: float | None, time: float, lost_timeout: float) -> bool:
@@ -100,13 +107,24 @@ def next_phase_state(
     max_reselections: int,
     lost_timeout: float,
     assign_role: Callable[[], int | None],
+    still_test: StillTest | None = None,
+    period: float = 0.0,
 ) -> PhaseState:
     """The state after ``frame``: lost-sight halt, phase advance, stall detection and
     re-selection, and the role. ``assign_role()`` gives the pusher taking P_L from this frame,
     or None while it cannot be told (a pusher unseen); it is called only when the role is
-    still open and the pushers are not retreating."""
+    still open and the pushers are not retreating. With ``still_test`` an object that has
+    not moved over its duration of pushing (frames ``period`` s apart) halts the pushers
+    ("cannot move")."""
     if state.phase in (Phase.DONE, Phase.STOPPED):
         return state
+    if still_test is not None:
+        still, cannot_move = still_step(
+            state.still, frame.object_homography if frame.object_seen else None,
+            pushing=frame.pushing and state.phase == Phase.PUSH, dt=period, test=still_test)
+        state = dataclasses.replace(state, still=still)
+        if cannot_move:
+            return dataclasses.replace(state, phase=Phase.STOPPED, stop_reason="cannot move")
     if frame.all_seen:
         state = dataclasses.replace(state, last_seen=frame.time)
     elif sight_lost(state.last_seen, frame.time, lost_timeout):
@@ -148,7 +166,7 @@ def next_phase_state(
         phase = Phase(int(phase) + 1)
     if role is None and phase != Phase.RETREAT:
         role = assign_role()
-    return PhaseState(phase, role, count, window, state.last_seen, reason)
+    return PhaseState(phase, role, count, window, state.last_seen, reason, state.still)
 
 
 def after_stall(reselections: int, max_reselections: int) -> Phase:

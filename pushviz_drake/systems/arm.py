@@ -344,3 +344,7 @@ class ArmPusherAdapter(PushPhaseAdapter):
             self._status[0].Eval(context)[2],
             self._status[1].Eval(context)[2],
         )
+
+    @staticmethod
+    def _push_speed(commands: TipCommands) -> float:
+        return float(max(np.hypot(*v) for v in commands.velocity))

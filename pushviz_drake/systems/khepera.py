@@ -355,3 +355,7 @@ class KheperaPusherAdapter(PushPhaseAdapter):
 
     def _telemetry_middle(self, context, commands: PusherCommands) -> tuple:
         return (commands.v[0], commands.omega[0], commands.v[1], commands.omega[1])
+
+    @staticmethod
+    def _push_speed(commands: PusherCommands) -> float:
+        return float(max(commands.v))

@@ -28,7 +28,7 @@ from pushviz_drake.core.push_phases import (
     point_targets,
     reselect_request,
 )
-from pushviz_drake.core.stall import StallWindow
+from pushviz_drake.core.stall import StallWindow, StillTest, StillWindow
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 
@@ -51,6 +51,10 @@ class PushPhaseParams:
     max_reselections: int
     #: Seconds without seeing the object and every pusher before STOPPED.
     lost_timeout: float
+    #: The cannot-move test (see :class:`~pushviz_drake.core.stall.StillTest`): seconds of
+    #: pushing (0: no test) and the least motion (m) that counts.
+    cannot_move_time: float = 0.0
+    still_distance: float = 0.005
 
     @classmethod
     def from_scenario(cls, scenario) -> PushPhaseParams:
@@ -65,6 +69,8 @@ class PushPhaseParams:
             stall_decrease=float(k.stall_decrease),
             max_reselections=int(k.max_replans if k.planner == "auto" else k.max_reselections),
             lost_timeout=float(k.lost_timeout),
+            cannot_move_time=float(k.cannot_move_time),
+            still_distance=float(k.still_distance),
         )
 
 
@@ -75,10 +81,13 @@ def all_seen(features: ImageFeatures) -> bool:
 
 #: Where the phase sits in the packed state (read alone by ``phase``, every simulator step).
 _PHASE_INDEX = 0
+#: Below this commanded speed (m/s) the pushers barely press on the object (the law's speed
+#: fading at its goal): no test of whether it can be moved.
+STILL_PUSH_SPEED = 0.01
 
 
 def _pack(state: PhaseState) -> np.ndarray:
-    window = state.window
+    window, still = state.window, state.still
     return np.array(
         [
             float(state.phase),
@@ -89,13 +98,15 @@ def _pack(state: PhaseState) -> np.ndarray:
             np.nan if window is None else float(window.kind),
             np.nan if state.last_seen is None else state.last_seen,
             float(STOP_REASONS.index(state.stop_reason)),
+            *((np.nan,) * 5 if still is None else (*still.g, *still.a, still.pushed)),
         ]
     )
 
 
 def _unpack(vector: np.ndarray) -> PhaseState:
     phase, role, count, window_t, window_v, window_kind, seen, reason = (
-        float(x) for x in vector)
+        float(x) for x in vector[:8])
+    gx, gy, ax, ay, pushed = (float(x) for x in vector[8:])
     return PhaseState(
         phase=Phase(int(phase)),
         role=None if role < 0 else int(role),
@@ -104,6 +115,7 @@ def _unpack(vector: np.ndarray) -> PhaseState:
                                                             int(window_kind)),
         last_seen=None if np.isnan(seen) else seen,
         stop_reason=STOP_REASONS[int(reason)],
+        still=None if np.isnan(gx) else StillWindow((gx, gy), (ax, ay), pushed),
     )
 
 
@@ -119,7 +131,8 @@ class PushPhaseAdapter(LeafSystem):
     ``arrived`` tuple, one flag per pusher; other outputs computed from it depend on
     :meth:`_commands_ticket`) and provides ``_telemetry_middle(context, commands)`` (its own
     telemetry columns, between the shared ``phase, role_of_left_point, selection_count`` and
-    ``seen, stop_reason``)."""
+    ``seen, stop_reason``) and ``_push_speed(commands)`` (the fastest pusher's commanded
+    speed, m/s: whether they push, for the cannot-move test)."""
 
     def __init__(
         self, phases: PushPhaseParams, *, radius: float, footprint: np.ndarray, clearance: float
@@ -128,6 +141,9 @@ class PushPhaseAdapter(LeafSystem):
         self._phases = phases
         self._radius = radius
         self._obstacle = inflate_polygon(np.asarray(footprint, float), radius + clearance)
+        arm = float(np.max(np.hypot(*np.asarray(footprint, float).T)))
+        self._still_test = None if phases.cannot_move_time <= 0.0 else StillTest(
+            duration=phases.cannot_move_time, distance=phases.still_distance, arm=arm)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
@@ -212,19 +228,22 @@ class PushPhaseAdapter(LeafSystem):
         status = self._selection.Eval(context)
         features = self._features.Eval(context)
         servo = self._servo.Eval(context)
+        commands = self._commands.Eval(context)
         frame = Frame(
             time=context.get_time(),
             object_seen=features.valid,
             all_seen=all_seen(features),
             selected=status.selection is not None,
             selection_count=status.count,
-            arrived=all(self._commands.Eval(context).arrived),
+            arrived=all(commands.arrived),
             converged=servo.converged,
             # Along a planned leg the goal moves with the object: progress is the path left.
             lyapunov=servo.lyapunov if status.remaining is None else status.remaining,
             reselections=status.replans,
             infeasible=bool(status.infeasible),
             planned=status.remaining is not None,
+            object_homography=features.object_homography if features.valid else None,
+            pushing=self._push_speed(commands) >= STILL_PUSH_SPEED,
         )
         p = self._phases
         new = next_phase_state(
@@ -235,6 +254,8 @@ class PushPhaseAdapter(LeafSystem):
             max_reselections=p.max_reselections,
             lost_timeout=p.lost_timeout,
             assign_role=lambda: self._assign_role(features, status.selection),
+            still_test=self._still_test,
+            period=p.period,
         )
         discrete_state.get_mutable_vector(self._state).SetFromVector(_pack(new))
 

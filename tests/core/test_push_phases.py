@@ -19,7 +19,7 @@ from pushviz_drake.core.push_phases import (
     sight_lost,
     targets_by_pusher,
 )
-from pushviz_drake.core.stall import StallWindow
+from pushviz_drake.core.stall import StallWindow, StillTest
 from pushviz_drake.core.turning import turn_points, turn_selection
 
 LIMITS = dict(stall_window=4.0, stall_decrease=0.05, max_reselections=2, lost_timeout=2.0)
@@ -251,3 +251,23 @@ def test_turn_targets_stand_off_along_each_face_normal():
 def test_a_stop_reason_outside_the_known_ones_is_refused():
     with pytest.raises(ValueError):
         _state(Phase.STOPPED, stop_reason="bored")
+
+
+def test_pushing_an_object_that_does_not_move_stops_with_cannot_move():
+    H = np.diag([1000.0, 1000.0, 1.0])
+    test = StillTest(duration=1.0, distance=0.005, arm=0.4)
+    state = _state(Phase.PUSH)
+    frame = dataclasses.replace(SEEN, object_homography=H, pushing=True)
+    for k in range(12):
+        state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
+                                 assign_role=lambda: 0, still_test=test, period=0.1, **LIMITS)
+        if state.phase == Phase.STOPPED:
+            break
+    assert state.phase == Phase.STOPPED and state.stop_reason == "cannot move"
+    assert k == pytest.approx(10, abs=1)
+    # Not pushing (travelling round, or the law's speed faded): never.
+    state = _state(Phase.TRAVEL)
+    for k in range(30):
+        state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
+                                 assign_role=lambda: 0, still_test=test, period=0.1, **LIMITS)
+    assert state.phase != Phase.STOPPED

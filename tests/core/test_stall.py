@@ -1,12 +1,13 @@
-"""Stall detection on the Lyapunov value (54)."""
+"""Stall detection on the Lyapunov value (54), and the test for an object that cannot be moved."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from pushviz_drake.core.stall import StallWindow, stall_step
+from pushviz_drake.core.stall import StallWindow, StillTest, object_motion, stall_step, still_step
 
 WINDOW = 4.0
 DECREASE = 0.05
@@ -69,3 +70,52 @@ def test_a_change_of_the_watched_value_restarts_the_window():
 def test_bad_parameters_are_rejected(duration, decrease):
     with pytest.raises(ValueError):
         stall_step(None, 0.0, 1.0, duration=duration, min_decrease=decrease)
+
+
+# -- the cannot-move test -------------------------------------------------------------------
+
+#: A metric "image" (1 px per mm, y up) of an object at (x, y, yaw): the homography its
+#: own frame (m) -> pixels.
+def _H(x=0.0, y=0.0, yaw=0.0):
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[1000 * c, -1000 * s, 1000 * x + 320], [1000 * s, 1000 * c, 1000 * y + 240],
+                     [0.0, 0.0, 1.0]])
+
+
+TEST = StillTest(duration=10.0, distance=0.005, arm=0.45)
+DT = 0.1
+
+
+def test_motion_is_measured_in_the_object_frame_for_a_shift_and_for_a_turn():
+    window, _ = still_step(None, _H(), pushing=True, dt=DT, test=TEST)
+    assert object_motion(_H(0.003, -0.004), window, TEST.arm) == pytest.approx(0.005)
+    # A turn about G moves the corner arm out by arm * angle.
+    assert object_motion(_H(yaw=0.01), window, TEST.arm) == pytest.approx(
+        2 * TEST.arm * math.sin(0.005), rel=1e-9)
+
+
+def test_an_object_pushed_without_moving_cannot_be_moved_after_the_pushing_time():
+    window, flags = None, []
+    for k in range(250):
+        # Half the frames the pushers do not push (they go round between attempts): only the
+        # pushed time counts. The object creeps 1 mm in all, under still_distance.
+        window, cannot = still_step(window, _H(k * 1e-3 / 250), pushing=k % 2 == 0, dt=DT,
+                                    test=TEST)
+        flags.append(cannot)
+    first = flags.index(True)
+    assert first == pytest.approx(2 * TEST.duration / DT, abs=2)
+
+
+def test_an_object_that_moves_restarts_the_test_and_an_unseen_one_changes_nothing():
+    window, cannot = None, False
+    for k in range(200):
+        # 1 mm/s: 5 mm every 5 s of pushing, less than the 10 s the test needs.
+        window, cannot = still_step(window, _H(k * DT * 1e-3), pushing=True, dt=DT, test=TEST)
+        assert not cannot
+    kept, cannot = still_step(window, None, pushing=True, dt=DT, test=TEST)
+    assert kept == window and not cannot
+
+
+def test_the_test_refuses_settings_that_cannot_work():
+    with pytest.raises(ValueError):
+        StillTest(duration=0.0, distance=0.005, arm=0.4)

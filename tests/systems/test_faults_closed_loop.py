@@ -22,6 +22,12 @@ SINGLE_LEG = "paper"
 #: Dropped frames (20 %) the feature filter bridges: at most this long unseen in a run (s);
 #: without the filter the Fig. 12 run is unseen for more than 1 s.
 MAX_UNSEEN_WITH_FILTER = 0.5
+#: Fig. 12 with the robot knocked off runs this long (s): the end game after the knock
+#: parks the box at about 100 s.
+KNOCKED_DURATION = 150.0
+#: The box that cannot be moved is given up on within this (s): 10 s of pushing, and the
+#: trips round it between the replans.
+MAX_CANNOT_MOVE_TIME = 120.0
 
 
 def _fig12(mode="projected", **faults):
@@ -99,13 +105,17 @@ def test_no_frame_at_all_halts_the_robots_before_they_move():
 @pytest.mark.slow
 @pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_robot_knocked_off_the_box_gets_back_and_the_box_is_parked():
-    # The paper's single leg: under the auto planner the same knock ends 29 cm short (the
-    # replan after the contact loss is issue 16's).
+    # The robot closes the gap it was pushed back by (k_contact); the yaw the knock left is
+    # more than the last leg's law takes out, its stall close to the target is replanned
+    # into the end game (a turn in place, a short straight leg), counted in the result.
     scenario = _fig12(contact_loss_robot=0, contact_loss_start=20.0, contact_loss_duration=2.0)
-    scenario.controller.planner = SINGLE_LEG
+    scenario.duration = KNOCKED_DURATION
     result = run_scenario(scenario)
     _assert_parks(result)
-    assert result.metrics["contact_loss_s"] >= 2.0
+    m = result.metrics
+    assert m["termination"] == "converged"
+    assert m["contact_loss_s"] >= 2.0 and m["replans"] >= 1
+    assert any(leg.turn for leg in result.manoeuvre.legs)
 
 
 @pytest.mark.slow
@@ -122,14 +132,18 @@ def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
 @pytest.mark.slow
 @pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
-    # 7 kg on mu = 0.3 needs 21 N; the two robots give at most 16 N.
+    # 7 kg on mu = 0.3 needs 21 N to slide; the two robots give at most 16 N (they pivot it
+    # a little at first). Once it has not moved 5 mm over 10 s of pushing, summed over the
+    # replans, the robots halt with "cannot move".
     scenario = _fig12()
-    scenario.controller.planner = SINGLE_LEG
     scenario.object.mass = 7.0
-    scenario.duration = 120.0
+    scenario.duration = 300.0
     result = run_scenario(scenario)
-    m = _assert_halted(result, "stalled")
-    assert m["reselections"] == scenario.controller.max_reselections
+    m = _assert_halted(result, "cannot move")
+    assert m["sim_time_s"] < MAX_CANNOT_MOVE_TIME
+    pushing = result.column("phase") == Phase.PUSH
+    pushed = np.count_nonzero(pushing) / result.scenario.camera.rate_hz
+    assert pushed >= result.scenario.controller.cannot_move_time
 
 
 @pytest.mark.slow
