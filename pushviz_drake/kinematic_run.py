@@ -108,7 +108,7 @@ def run_kinematic(scenario: Scenario, *, before_simulation=None):
     run = manoeuvre = None
     if k.planner == "auto":
         run, manoeuvre = _auto_run(scenario, footprint, features, start, target, selection)
-    if run is None:  # the paper's planner, or a plan that is the paper's single leg
+    if run is None:  # the paper's planner
         run = _paper_frames(drive_selection(selection, start, target, H_W,
                                             servo=ServoParams.from_scenario(scenario),
                                             duration=scenario.duration), selection, p.radius)
@@ -206,9 +206,9 @@ def _auto_run(scenario, footprint, features, start, target, first):
     point of the selection in force (G along a leg's carrot, M homing on the target), or a
     rotation about G for a turn in place; face switches take no time (no robots). A stall
     (the adapters' test: :func:`~pushviz_drake.core.stall.stall_step`) replans, as a stall of
-    the robots does, until ``max_reselections``; then the run stops. Returns
-    the joined run and the planner's state; the run is None when the plan is the paper's
-    single leg (``first``: its selection), which runs as for ``planner: paper``."""
+    the robots does, until ``max_replans``; then the run stops. The paper's single leg, when
+    it is the plan, runs in this loop too (its stall is the planner's to mend, as with the
+    robots). Returns the joined run and the planner's state."""
     from pushviz_drake.core.image_state import lyapunov_value  # noqa: PLC0415
     from pushviz_drake.core.manoeuvre import auto_step, stall_value  # noqa: PLC0415
     from pushviz_drake.core.push_phases import after_stall  # noqa: PLC0415
@@ -247,15 +247,13 @@ def _auto_run(scenario, footprint, features, start, target, first):
     for i in range(steps + 1):
         t = i * dt
         H = features(pose).object_homography
-        if stalled and after_stall(m.replans, k.max_reselections) == Phase.STOPPED:
+        if stalled and after_stall(m.replans, k.max_replans) == Phase.STOPPED:
             termination = "stalled"
             break
         step = auto_step(context, select, m, H, H_t, t, stall=stalled,
                          current_y=None if selection is None or selection.turn else selection.y_O,
                          homing_ready=home is not None, max_replans=k.max_replans)
         m = step.manoeuvre
-        if i == 0 and m.paper_leg:
-            return None, m
         if step.action == "infeasible":
             termination, message = "infeasible", step.message
             rows.append((t, pose.copy(), first, image_state_for(H, H_t, first.y_O)[0], 0.0,

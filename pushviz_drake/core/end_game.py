@@ -11,7 +11,8 @@ stalls the same way sooner (the weaker pusher's share falls below what moves it)
 What is left is small, and two primitives finish it:
 
 - a **turn in place** to the target's heading (:mod:`pushviz_drake.core.turning`: G moves a
-  few millimetres per radian), where its room fits and the yaw left is worth it;
+  few millimetres per radian), where its room fits and the yaw left is worth it (where it
+  does not fit, a yaw left of more than a degree is the planner's again);
 - a **straight final leg** onto the target along the face whose motion direction points
   most nearly at it, so that the law homes on a target ahead of the object, where it
   converges, instead of abeam.
@@ -34,6 +35,10 @@ END_GAME_DISTANCE = 0.1
 #: Yaw errors (rad) from which the end game turns in place before its final leg; below, the
 #: final leg's law takes them out on its own.
 END_GAME_TURN = math.radians(0.5)
+#: Without a turn (its room does not fit, or the pushers cannot turn the object in place),
+#: the most yaw (rad) the end game leaves to a final leg of a few centimetres: the law takes
+#: out no more over so short a push.
+END_GAME_YAW = math.radians(1.0)
 #: The final leg's motion direction must point at least this much (cosine) towards the
 #: target (a face pushed sideways to it would stall again).
 MIN_ALIGNMENT = 0.3
@@ -48,8 +53,9 @@ def end_game_legs(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray
     pushers can turn the object in place (``settings.turn_room`` > 0) and the turn fits
     here; then a straight leg onto the goal along the axis and sense whose motion direction
     (at the heading after the turn) points most nearly at it, whose path the validity test
-    of every plan accepts. None when the goal is farther than ``END_GAME_DISTANCE``, or no
-    axis points at least ``MIN_ALIGNMENT`` towards it with a valid path."""
+    of every plan accepts. None when the goal is farther than ``END_GAME_DISTANCE``, when
+    more than ``END_GAME_YAW`` is left and no turn is made, or when no axis points at least
+    ``MIN_ALIGNMENT`` towards it with a valid path."""
     goal = np.asarray(goal, dtype=float)
     offset = goal[:2]
     distance = float(np.hypot(*offset))
@@ -57,10 +63,13 @@ def end_game_legs(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray
         return None
     start = np.zeros(3)
     legs: list[Leg] = []
-    if (settings.turn_room > 0.0 and abs(float(goal[2])) >= END_GAME_TURN
+    yaw = abs(float(goal[2]))
+    if (settings.turn_room > 0.0 and yaw >= END_GAME_TURN
             and turn_fits(start, footprint, workspace, settings)):
         legs.append(Leg.turning(start, float(goal[2])))
         start = np.array([0.0, 0.0, goal[2]])
+    elif yaw > END_GAME_YAW:
+        return None
     checker = make_checker(footprint, workspace, settings.room, start, goal)
     c, s = math.cos(start[2]), math.sin(start[2])
     rotation = np.array([[c, -s], [s, c]])

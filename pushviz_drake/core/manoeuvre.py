@@ -176,7 +176,7 @@ def replan(context: PlannerContext, state: Manoeuvre, H_now, H_target, time_s: f
         plan, single = make_plan(context, H_now, H_target, paper, end_game=end_game)
     except NoPlanError as e:
         return dataclasses.replace(
-            state, plan=None, H_plan=None, replans=replans, infeasible=str(e),
+            state, plan=None, H_plan=None, paper_leg=False, replans=replans, infeasible=str(e),
             planning_time=state.planning_time + time.perf_counter() - t0,
         )
     new = dataclasses.replace(
@@ -278,8 +278,8 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     if stall:
         # Close to the target the end game finishes (a turn in place, a straight leg onto
         # it); else the paper's own leg from here, when the law would park the object on
-        # it; else a new plan.
-        paper = _paper_choice(select, H, H_t)
+        # it (unless that leg is the one that stalled); else a new plan.
+        paper = None if m.paper_leg else _paper_choice(select, H, H_t)
         m = replan(context, m, H, H_t, t, paper=paper, end_game=True)
         if m.paper_leg:
             return AutoStep(m, "leg", selection=paper, new_face=True,

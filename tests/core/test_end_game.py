@@ -9,7 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from pushviz_drake.core.end_game import END_GAME_DISTANCE, END_GAME_TURN, end_game_legs
+from pushviz_drake.core.end_game import (
+    END_GAME_DISTANCE,
+    END_GAME_TURN,
+    END_GAME_YAW,
+    end_game_legs,
+)
 from pushviz_drake.core.planning import PlanSettings, push_axes
 from pushviz_drake.core.turning import turn_room_radius
 
@@ -58,9 +63,13 @@ def test_a_small_yaw_is_left_to_the_final_leg_and_without_turns_there_is_no_turn
     assert len(legs) == 1 and legs[0].turn == 0
     assert _pushed_direction(legs[0]) @ np.array([0.0, 1.0]) > 0.99
     assert np.allclose(legs[0].goal, small, atol=GOAL_TOL)
-    larger = np.array([0.0, 0.03, math.radians(3.0)])
-    legs = end_game_legs(larger, BOX, TABLE, AXES, _settings(turns=False))
+    # Without turns a yaw under END_GAME_YAW is left to the final leg; more is the
+    # planner's (a short push does not take it out).
+    under = np.array([0.0, 0.03, 0.9 * END_GAME_YAW])
+    legs = end_game_legs(under, BOX, TABLE, AXES, _settings(turns=False))
     assert len(legs) == 1 and legs[0].turn == 0
+    larger = np.array([0.0, 0.03, math.radians(3.0)])
+    assert end_game_legs(larger, BOX, TABLE, AXES, _settings(turns=False)) is None
 
 
 def test_a_target_farther_than_the_end_game_reaches_is_left_to_the_planner():
@@ -72,9 +81,12 @@ def test_no_turn_where_its_disc_leaves_the_table_and_no_push_from_outside_it():
     # The box's +y face 0.125 m from the table's edge: room for a pusher behind it, not for
     # the turn's disc (0.47 m about G).
     table = TABLE + np.array([0.0, (0.2 + ROOM + 0.01) - 0.7])
-    goal = np.array([0.0, -0.02, math.radians(3.0)])
+    goal = np.array([0.0, -0.02, math.radians(0.8)])
     legs = end_game_legs(goal, BOX, table, AXES, _settings())
     assert legs is not None and [leg.turn for leg in legs] == [0]
+    # There, 3 degrees left are the planner's.
+    assert end_game_legs(np.array([0.0, -0.02, math.radians(3.0)]), BOX, table, AXES,
+                         _settings()) is None
     assert _pushed_direction(legs[0]) @ np.array([0.0, -1.0]) > 0.99
     # With the edge 1 cm from that face no pusher fits behind it, and no other face points
     # at the goal: no end game.
