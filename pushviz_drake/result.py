@@ -35,8 +35,8 @@ class RunResult:
     #: re-selection left, or sight lost: robots halted), "infeasible" (the planner found no
     #: way to the target: robots never moved) or "timeout" (the scenario's duration ran out).
     termination: str = "timeout"
-    #: For "stopped": "stalled" or "lost sight"; for "infeasible": "infeasible" (see
-    #: core.approach.STOP_REASONS); else "".
+    #: For "stopped": "stalled", "lost sight" or "cannot move"; for "infeasible": "infeasible"
+    #: (see core.approach.STOP_REASONS); else "".
     stop_reason: str = ""
     selection_message: str = ""
     selection: object | None = None

@@ -22,6 +22,8 @@ SINGLE_LEG = "paper"
 #: Dropped frames (20 %) the feature filter bridges: at most this long unseen in a run (s);
 #: without the filter the Fig. 12 run is unseen for more than 1 s.
 MAX_UNSEEN_WITH_FILTER = 0.5
+#: How far (m) a robot may move once it is held still (the contact's give as it stops).
+HELD_STILL = 0.01
 #: Fig. 12 with the robot knocked off runs this long (s): the end game after the knock
 #: parks the box at about 100 s.
 KNOCKED_DURATION = 150.0
@@ -91,6 +93,27 @@ def test_a_robot_hidden_for_longer_than_lost_timeout_halts_the_robots():
     halted_at = result.times[np.flatnonzero(result.column("phase") == Phase.STOPPED)[0]]
     assert halted_at == pytest.approx(lost_from + scenario.controller.lost_timeout, abs=0.2)
     assert m["sim_time_s"] == pytest.approx(halted_at + SETTLE_TIME, abs=0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
+def test_the_object_out_of_sight_while_pushed_halts_the_robots_where_they_are():
+    # From 20 s, while the robots push, a bar as wide as the image hides the object (and
+    # them) for good: they hold still, and lost_timeout later they are halted.
+    scenario = _fig12(occluder_width_px=4000.0, occluder_start_px=-1000.0,
+                      occluder_speed_px_s=0.0, occluder_start_time=20.0)
+    result = run_scenario(scenario)
+    _assert_halted(result, "lost sight")
+    phase = result.column("phase")
+    assert phase[np.searchsorted(result.times, 19.9)] == Phase.PUSH
+    halted_at = result.times[np.flatnonzero(phase == Phase.STOPPED)[0]]
+    # The filter predicts the features through filter_timeout; lost_timeout counts from there.
+    k = scenario.controller
+    assert halted_at == pytest.approx(20.0 + k.filter_timeout + k.lost_timeout, abs=0.3)
+    # Held still from the moment the features ran out.
+    after = result.times >= 20.0 + k.filter_timeout + 0.2
+    moved = np.ptp(result.pusher_poses[after][:, :, :2], axis=0).max()
+    assert moved < HELD_STILL
 
 
 @pytest.mark.slow
