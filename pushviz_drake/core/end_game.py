@@ -65,7 +65,7 @@ def end_game_legs(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray
     legs: list[Leg] = []
     yaw = abs(float(goal[2]))
     if (settings.turn_room > 0.0 and yaw >= END_GAME_TURN
-            and turn_fits(start, footprint, workspace, settings)):
+            and turn_fits(start, float(goal[2]), footprint, workspace, settings)):
         legs.append(Leg.turning(start, float(goal[2])))
         start = np.array([0.0, 0.0, goal[2]])
     elif yaw > END_GAME_YAW:

@@ -324,7 +324,8 @@ def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     near = (math.hypot(*(pose[:2] - start[:2])) < 0.5 * settings.drift_distance
             and abs(float(wrap_angle(pose[2] - start[2]))) < 0.5 * settings.drift_angle)
     if near and m.leg.turn:
-        return turn_fits(pose, context.footprint, plane_polygon(m.H_plan, context.workspace_px),
+        return turn_fits(pose, float(m.leg.goal[2]), context.footprint,
+                         plane_polygon(m.H_plan, context.workspace_px),
                          context.plan_settings)
     return bool(near)
 

@@ -84,6 +84,11 @@ class PlanSettings:
     #: Radius (m) of the disc about G a turn in place sweeps (the object and its robots,
     #: :func:`~pushviz_drake.core.turning.turn_room_radius`); 0: no turns in place.
     turn_room: float = 0.0
+    #: The points ((x, y), ... in the object frame) a turn keeps inside the workspace
+    #: (:func:`~pushviz_drake.core.turning.turn_body`): each turn's own sweep is checked, so
+    #: that a turn by less than a half turn fits where the whole disc does not. Empty: the
+    #: disc of ``turn_room`` is the test.
+    turn_body: tuple = ()
 
 
 #: A turn in place counts its length as the arc its pushing points travel at this distance
@@ -204,7 +209,7 @@ def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
     return tuple(sorted(axes, key=lambda a: a.radius))
 
 
-def _outside(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np.ndarray:
+def outside_by(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np.ndarray:
     """(N,) how far the farthest vertex of ``polygon`` placed at each of ``poses`` lies outside
     the convex CCW ``region`` (negative: inside by that margin)."""
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
@@ -237,7 +242,7 @@ class _Checker:
     def violations(self, poses: np.ndarray) -> np.ndarray:
         """(N,) how far each pose of ``poses`` (N, 3) is from fitting (<= 0: it fits)."""
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
-        return _outside(self.bare, poses, self.region) - self.bare_slack
+        return outside_by(self.bare, poses, self.region) - self.bare_slack
 
     def valid(self, pose) -> bool:
         return bool(self.violations(pose)[0] <= 1e-9)
@@ -246,7 +251,7 @@ class _Checker:
         """(N,) True where the footprint grown by ``room`` fits (the pushers can go round)."""
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         grown = inflate_polygon(self.bare, self.room)
-        return _outside(grown, poses, self.region) - self.room_slack <= 1e-9
+        return outside_by(grown, poses, self.region) - self.room_slack <= 1e-9
 
     def path_valid(self, poses: np.ndarray, axis: PushAxis) -> bool:
         """The path (N, 3) sampled densely along ``axis`` fits, pushers included."""
@@ -257,7 +262,7 @@ class _Checker:
             at = np.flatnonzero(signs == sign)
             if len(at):
                 behind = np.vstack([self.bare, self.bare - sign * self.room * axis.y])
-                if np.max(_outside(behind, poses[at], self.region)) - self.bare_slack > 1e-9:
+                if np.max(outside_by(behind, poses[at], self.region)) - self.bare_slack > 1e-9:
                     return False
         turns = np.concatenate([[0], np.flatnonzero(np.diff(signs) != 0) + 1])
         return bool(np.all(self.room_all_round(poses[turns])))
@@ -285,13 +290,13 @@ def make_checker(footprint, workspace, room, start, goal) -> _Checker:
     bare = np.asarray(footprint, dtype=float)
     region = np.asarray(workspace, dtype=float)
     ends = np.array([start, goal], dtype=float)
-    if _outside(bare, ends[1:], region)[0] > TARGET_SLACK:
+    if outside_by(bare, ends[1:], region)[0] > TARGET_SLACK:
         raise NoPlanError("the target pose does not leave the object inside the workspace")
     grown = inflate_polygon(bare, room)
     return _Checker(
         bare=bare, room=float(room), region=region,
-        bare_slack=max(0.0, float(np.max(_outside(bare, ends, region)))),
-        room_slack=max(0.0, float(np.max(_outside(grown, ends, region)))),
+        bare_slack=max(0.0, float(np.max(outside_by(bare, ends, region)))),
+        room_slack=max(0.0, float(np.max(outside_by(grown, ends, region)))),
     )
 
 

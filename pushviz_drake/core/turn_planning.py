@@ -2,14 +2,15 @@
 legs on to the target.
 
 A turn in place (:mod:`pushviz_drake.core.turning`) changes the object's heading without
-moving G, where the disc it sweeps (``PlanSettings.turn_room``) lies inside the workspace and
-the pushers can go round the object before and after it (the footprint grown by ``room`` all
-round, as at a cusp). This is what a half turn on a small table needs: the single-face turning
+moving G, where what it sweeps (the object and its robots, ``PlanSettings.turn_body``, checked
+turn by turn: a quarter turn beside the table's edge may fit where the whole disc does not)
+lies inside the workspace and the pushers can go round the object before and after it (the
+footprint grown by ``room`` all round, as at a cusp). This is what a half turn on a small table needs: the single-face turning
 radius (0.54 m for G of a 0.8 x 0.4 m box) makes Reeds-Shepp paths between opposite headings
 longer than the table is wide.
 
-The search is over pivots on a grid of the workspace where the disc fits (and the object's
-pose now, and the start of the final straight push, when it fits there): for each, the
+The search is over pivots on a grid of the workspace with the least room any turn needs (and
+the object's pose now, and the start of the final straight push, when a turn fits there): for each, the
 shortest Reeds-Shepp paths (:class:`~pushviz_drake.core.planning.CarSpace`) from the start to
 the pivot and from the pivot to the target's final approach, over a set of headings at the
 pivot, priced as :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices its paths (length
@@ -25,6 +26,7 @@ import time
 import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
+from pushviz_drake.core.polygon import convex_hull_ccw
 from pushviz_drake.core.planning import (
     PATH_STEP,
     SWITCH_COST,
@@ -39,6 +41,7 @@ from pushviz_drake.core.planning import (
     final_approach,
     legs_cost,
     make_checker,
+    outside_by,
     plan_manoeuvre,
 )
 
@@ -46,12 +49,15 @@ from pushviz_drake.core.planning import (
 PIVOT_SPACING = 0.1
 PIVOT_HEADINGS = 16
 #: Candidates tried (cheapest first) at most, and checked once one valid plan is known.
-PIVOT_TRIES = 60
+PIVOT_TRIES = 150
 PIVOT_CHECKS = 6
 #: Turns smaller than this (rad) are not worth the two face switches.
 MIN_TURN = math.radians(10.0)
 #: Points tried on each final push's line (``PIVOT_SPACING`` apart, see :func:`line_points`).
 LINE_POINTS = 12
+#: Headings (rad) apart at which a turn's sweep is checked (a point 0.5 m from G bulges
+#: 0.08 mm outside the chord between two).
+SWEEP_STEP = math.radians(2.0)
 
 
 def plan_with_turns(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
@@ -90,13 +96,32 @@ def pivot_points(workspace: np.ndarray, radius: float, extra=()) -> np.ndarray:
                                             grid]))
 
 
-def turn_fits(pose: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
+def turn_fits(pose: np.ndarray, yaw: float, footprint: np.ndarray, workspace: np.ndarray,
               settings: PlanSettings) -> bool:
-    """A turn in place can start at ``pose`` (in the frame of ``workspace``): its disc lies
-    inside, and so does the footprint grown by the pushers' room (they go round it first)."""
+    """A turn in place can be made at ``pose`` (in the frame of ``workspace``) to heading
+    ``yaw``: its sweep lies inside (:func:`sweep_clear`), and so does the footprint grown by
+    the pushers' room (they go round it first)."""
     checker = make_checker(footprint, workspace, settings.room, pose, pose)
     inside = checker.room_slack <= 0.0 and checker.bare_slack <= 0.0
-    return bool(inside and len(_fits(workspace, settings.turn_room, [pose[:2]])))
+    return bool(inside and sweep_clear(workspace, settings, pose[:2], float(pose[2]), yaw))
+
+
+def sweep_clear(workspace: np.ndarray, settings: PlanSettings, pivot, yaw_from: float,
+                yaw_to: float) -> bool:
+    """The turn about ``pivot`` from heading ``yaw_from`` to ``yaw_to`` (the short way round)
+    keeps what it sweeps inside the convex CCW ``workspace``: the disc of
+    ``settings.turn_room`` fits there, or every point of ``settings.turn_body`` does at
+    headings ``SWEEP_STEP`` apart along the turn."""
+    if len(_fits(workspace, settings.turn_room, [pivot])):
+        return True
+    body = _body(settings)
+    if body is None:
+        return False
+    delta = float(wrap_angle(yaw_to - yaw_from))
+    n = int(math.ceil(abs(delta) / SWEEP_STEP)) + 1
+    poses = np.column_stack([np.full(n, pivot[0]), np.full(n, pivot[1]),
+                             yaw_from + np.linspace(0.0, delta, n)])
+    return bool(np.max(outside_by(body, poses, workspace)) <= 0.0)
 
 
 def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
@@ -110,6 +135,54 @@ def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
     depth = np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :], inward),
                    axis=1)
     return points[depth >= radius]
+
+
+def _body(settings: PlanSettings) -> np.ndarray | None:
+    """``settings.turn_body`` as (K, 2), or None when there is none."""
+    return np.asarray(settings.turn_body, dtype=float).reshape(-1, 2) if len(
+        settings.turn_body) else None
+
+
+def _reach(settings: PlanSettings) -> float:
+    """The least room (m) about a pivot any turn needs: the smallest distance from G to the
+    edges of the turn body's convex hull (the disc's radius without a body)."""
+    body = _body(settings)
+    if body is None:
+        return settings.turn_room
+    hull = convex_hull_ccw(body)
+    edges = np.roll(hull, -1, axis=0) - hull
+    normal = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    return float(np.min(np.einsum("ij,ij->i", hull, normal)))
+
+
+def _sweeps(pivots: np.ndarray, headings: np.ndarray, workspace: np.ndarray,
+            settings: PlanSettings) -> np.ndarray:
+    """(P, H, H): the turn about pivot p from heading j1 to heading j2 (the short way) is
+    :func:`sweep_clear`, for all at once: the turn body tried at ``SWEEP_STEP`` headings."""
+    n_p, n_h = len(pivots), len(headings)
+    disc = np.zeros(n_p, dtype=bool)
+    disc[[i for i, c in enumerate(pivots) if len(_fits(workspace, settings.turn_room, [c]))]] = True
+    body = _body(settings)
+    if body is None:
+        return np.broadcast_to(disc[:, None, None], (n_p, n_h, n_h)).copy()
+    fine = np.arange(-math.pi, math.pi, SWEEP_STEP)
+
+    def fit(angles):  # (P, A): the body fits at each pivot and heading
+        poses = np.column_stack([np.repeat(pivots, len(angles), axis=0),
+                                 np.tile(angles, n_p)])
+        return (outside_by(body, poses, workspace) <= 0.0).reshape(n_p, len(angles))
+
+    at_fine, at_heading = fit(fine), fit(headings)
+    # Which fine headings lie within each turn j1 -> j2.
+    delta = wrap_angle(headings[None, :] - headings[:, None])  # (H, H)
+    offset = wrap_angle(fine[None, None, :] - headings[:, None, None])  # (H, 1, F)
+    within = np.where(delta[:, :, None] >= 0.0,
+                      (offset >= 0.0) & (offset <= delta[:, :, None]),
+                      (offset <= 0.0) & (offset >= delta[:, :, None]))  # (H, H, F)
+    blocked = (~at_fine).astype(float) @ within.reshape(n_h * n_h, -1).T.astype(float)
+    clear = (blocked.reshape(n_p, n_h, n_h) == 0.0) & at_heading[:, :, None] \
+        & at_heading[:, None, :]
+    return clear | disc[:, None, None]
 
 
 def _turn_legs(goal, checker, workspace, axes, settings: PlanSettings):
@@ -128,9 +201,7 @@ def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goa
     """Turn on the spot towards a point behind the target on its final push's line, push
     straight there (along either axis, forwards or backwards), turn to the target's heading,
     push straight onto the target: the cheapest such plan whose parts all fit, or None. Needs
-    the turn's disc at the start and at that point (:func:`line_points`)."""
-    if len(_fits(workspace, settings.turn_room, [[0.0, 0.0]])) == 0:
-        return None
+    both turns' sweeps clear (:func:`sweep_clear`)."""
     best = None
     for b_index, b_axis, b_sign, _ in approaches:
         for final in line_points(goal, b_axis, b_sign, workspace, settings):
@@ -144,7 +215,9 @@ def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goa
                     if abs(yaw) < MIN_TURN or abs(float(wrap_angle(c[2] - yaw))) < MIN_TURN:
                         continue
                     line = _straight(np.zeros(3), c[:2], yaw)
-                    if not (np.all(checker.room_all_round(np.array([line[0], line[-1], c])))
+                    if not (sweep_clear(workspace, settings, (0.0, 0.0), 0.0, yaw)
+                            and sweep_clear(workspace, settings, c[:2], yaw, c[2])
+                            and np.all(checker.room_all_round(np.array([line[0], line[-1], c])))
                             and checker.path_valid(line, axis)
                             and checker.path_valid(final, b_axis)):
                         continue
@@ -157,12 +230,12 @@ def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goa
 
 def line_points(goal, axis: PushAxis, sign: int, workspace, settings: PlanSettings):
     """Final pushes onto ``goal`` along ``sign`` times ``axis`` from points ``PIVOT_SPACING``
-    apart, ``final_approach`` and more behind it, whose start has the turn's disc inside the
-    workspace: a turn there to the target's heading leaves a straight push onto it."""
+    apart, ``final_approach`` and more behind it, where a turn can end at the target's
+    heading (the turn body fits there so): a turn there leaves a straight push onto it."""
     out = []
     for k in range(LINE_POINTS):
         final = final_approach(goal, axis, sign, settings.final_approach + k * PIVOT_SPACING)
-        if len(_fits(workspace, settings.turn_room, [final[0, :2]])):
+        if sweep_clear(workspace, settings, final[0, :2], final[0, 2], final[0, 2]):
             out.append(final)
     return out
 
@@ -178,15 +251,22 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
     """The cheapest valid legs start -> pivot -> turn -> target found, or None."""
     on_lines = [final[0, :2] for index, axis, sign, _ in approaches
                 for final in line_points(goal, axis, sign, workspace, settings)]
-    pivots = pivot_points(workspace, settings.turn_room, extra=[[0.0, 0.0], *on_lines])
+    pivots = pivot_points(workspace, _reach(settings), extra=[[0.0, 0.0], *on_lines])
     if len(pivots) == 0:
         return None
     headings = np.concatenate([np.linspace(-math.pi, math.pi, PIVOT_HEADINGS, endpoint=False),
                                [0.0], [a[3][0, 2] for a in approaches]])
+    n_h = len(headings)
+    # The pushers go round the object before and after the turn: room all round there.
+    poses = np.column_stack([np.repeat(pivots, n_h, axis=0), np.tile(headings, len(pivots))])
+    room = checker.room_all_round(poses).reshape(len(pivots), n_h)
+    pivots, room = pivots[room.any(axis=1)], room[room.any(axis=1)]
+    n_p = len(pivots)
+    if n_p == 0:
+        return None
     cars = [CarSpace(axis, workspace) for axis in axes]
     start = [car.state(np.zeros(3)) for car in cars]
     ends = [cars[index].state(approach[0]) for index, _, _, approach in approaches]
-    n_p, n_h = len(pivots), len(headings)
     # Cheapest way in (over the axes) and out (over the final approaches) per pivot, heading.
     into = np.full((n_p, n_h), np.inf)
     into_axis = np.zeros((n_p, n_h), dtype=int)
@@ -194,6 +274,8 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
     out_choice = np.zeros((n_p, n_h), dtype=int)
     for i, c in enumerate(pivots):
         for j, yaw in enumerate(headings):
+            if not room[i, j]:
+                continue
             here = [car.state((c[0], c[1], yaw)) for car in cars]
             for k, car in enumerate(cars):
                 d = car.distance(start[k], here[k])
@@ -209,6 +291,7 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
     dyaw = np.abs(wrap_angle(headings[None, :] - headings[:, None]))
     turn = np.where(dyaw >= MIN_TURN, TURN_ARC * dyaw + SWITCH_COST, np.inf)
     total = into[:, :, None] + turn[None, :, :] + out[:, None, :]
+    total[~_sweeps(pivots, headings, workspace, settings)] = np.inf
     order = np.argsort(total, axis=None)
     best, checks = None, 0
     for flat in order[:PIVOT_TRIES]:

@@ -13,7 +13,7 @@ moment, which the two pushes balance with equal and opposite normal forces, a co
 force, so nothing pushes G aside). Where the robots lag or lead, each also steers back onto
 its contact position (gain ``k_track``). The achievable turning radius of G is zero; what a
 turn needs is room: the footprint swept about G and the robots beside it
-(:func:`turn_room_radius`).
+(:func:`turn_body`; the planner checks the sweep of each turn, not the whole disc).
 
 The turn rate is set from the yaw error to the goal measured through the object's
 homographies only (the rigid part of H_now^-1 H_goal: the object's own metric frame, no camera
@@ -131,19 +131,30 @@ def turn_selection(H: np.ndarray, H_goal: np.ndarray, footprint: np.ndarray, sen
                      alpha_optimal=nan, feasible=True, searched=False, turn=int(sense))
 
 
-def turn_room_radius(footprint: np.ndarray, *, pusher_radius: float) -> float:
-    """Radius (m) of the disc about G a turn sweeps: the footprint's farthest vertex or the
-    robots' centres at their contact positions (the robots' centres stay in the workspace,
-    as everywhere in a plan), whichever reaches farther, plus ``TURN_CLEARANCE``. 0 when the
-    object has no turn."""
+def turn_body(footprint: np.ndarray, *, pusher_radius: float) -> np.ndarray:
+    """Points (K, 2) in the object frame that a turn in place keeps inside the workspace: the
+    footprint's vertices and the robots' centres at their contact positions for either sense
+    (the robots' centres stay in the workspace, as everywhere in a plan), each moved
+    ``TURN_CLEARANCE`` farther from G. Empty (0, 2) when the object has no turn."""
     poly = np.asarray(footprint, dtype=float)
-    points = turn_points(poly, 1, pusher_radius=pusher_radius)
-    if points is None:
-        return 0.0
-    reach = max(float(np.max(np.linalg.norm(poly, axis=1))),
-                *(float(np.linalg.norm(p - pusher_radius * n))
-                  for p, n in zip((points.P1, points.P2), points.normals, strict=True)))
-    return reach + TURN_CLEARANCE
+    centres = []
+    for sense in (1, -1):
+        points = turn_points(poly, sense, pusher_radius=pusher_radius)
+        if points is None:
+            return np.zeros((0, 2))
+        centres += [p - pusher_radius * n
+                    for p, n in zip((points.P1, points.P2), points.normals, strict=True)]
+    body = np.vstack([poly, np.array(centres)])
+    reach = np.linalg.norm(body, axis=1, keepdims=True)
+    return body * (reach + TURN_CLEARANCE) / np.maximum(reach, 1e-12)
+
+
+def turn_room_radius(footprint: np.ndarray, *, pusher_radius: float) -> float:
+    """Radius (m) of the disc about G that contains every turn's sweep: the farthest point of
+    :func:`turn_body` (the footprint's farthest vertex or a robot's centre, plus
+    ``TURN_CLEARANCE``). 0 when the object has no turn."""
+    body = turn_body(footprint, pusher_radius=pusher_radius)
+    return float(np.max(np.linalg.norm(body, axis=1))) if len(body) else 0.0
 
 
 def turn_rate(yaw_error: float, *, max_rate: float, k_turn: float = K_TURN) -> float:

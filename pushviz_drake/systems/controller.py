@@ -29,7 +29,7 @@ from pushviz_drake.core.selection import (
     servo_geometry,
     turning_radius_of,
 )
-from pushviz_drake.core.turning import K_TURN, turn_command, turn_room_radius
+from pushviz_drake.core.turning import K_TURN, turn_body, turn_command, turn_room_radius
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
@@ -162,12 +162,15 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
                               directions=params.directions, pusher_radius=params.pusher_radius)
         return max(params.turn_radius_factor * r, MIN_PLAN_RADIUS)
 
+    turns = not sideways and params.turn_in_place
+    body = turn_body(footprint, pusher_radius=params.pusher_radius) if turns else np.zeros((0, 2))
     return PlannerContext(
         footprint=footprint, workspace_px=region, radius_of=radius_of,
         plan_settings=PlanSettings(
             room=params.pusher_radius + params.plan_clearance,
-            turn_room=0.0 if sideways or not params.turn_in_place else turn_room_radius(
-                footprint, pusher_radius=params.pusher_radius)),
+            turn_room=turn_room_radius(footprint, pusher_radius=params.pusher_radius)
+            if turns else 0.0,
+            turn_body=tuple((float(x), float(y)) for x, y in body)),
         follow_settings=FollowSettings(),
         sideways=sideways,
         pusher_radius=params.pusher_radius,

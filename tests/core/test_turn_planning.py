@@ -14,11 +14,12 @@ from pushviz_drake.core.planning import (
     PlanSettings,
     legs_cost,
     make_checker,
+    outside_by,
     plan_manoeuvre,
     push_axes,
 )
-from pushviz_drake.core.turn_planning import pivot_points, plan_with_turns
-from pushviz_drake.core.turning import turn_room_radius
+from pushviz_drake.core.turn_planning import pivot_points, plan_with_turns, sweep_clear
+from pushviz_drake.core.turning import turn_body, turn_room_radius
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 #: A table 1.8 x 1.4 m: too small for the single-face car to turn the box round.
@@ -82,3 +83,41 @@ def test_a_table_too_small_for_the_disc_has_no_turn():
     assert len(pivot_points(small, TURN_ROOM)) == 0
     with pytest.raises(NoPlanError, match="nor with a turn in place"):
         plan_with_turns(np.array([0.0, 0.0, math.pi]), BOX, small, AXES, _settings(True))
+
+
+BODY = tuple(map(tuple, turn_body(BOX, pusher_radius=0.065)))
+#: The table's top edge 0.35 m from G, 0.15 m beyond the box's long side: the disc a turn
+#: could sweep (0.47 m) crosses it.
+EDGE = TABLE + np.array([0.0, 0.35 - 0.7])
+
+
+def test_a_turn_beside_the_edge_fits_when_its_own_sweep_does_not_cross_it():
+    with_body = PlanSettings(room=ROOM, turn_room=TURN_ROOM, turn_body=BODY)
+    disc_only = _settings(True)
+    # A 10 deg turn lifts a corner to 0.28 m and a robot's centre to 0.33 m (clearance
+    # included): inside.
+    small = math.radians(10.0)
+    assert not sweep_clear(EDGE, disc_only, (0.0, 0.0), 0.0, small)
+    assert sweep_clear(EDGE, with_body, (0.0, 0.0), 0.0, small)
+    # A quarter turn stands the box's 0.4 m half length up against an edge 0.3 m away.
+    assert not sweep_clear(EDGE, with_body, (0.0, 0.0), 0.0, math.pi / 2)
+    # Where the sweep fits, so does each of its poses, checked densely here.
+    headings = np.linspace(0.0, small, 200)
+    poses = np.column_stack([np.zeros(200), np.zeros(200), headings])
+    assert np.max(outside_by(np.array(BODY), poses, EDGE)) <= 0.0
+
+
+def test_plans_beside_the_edge_use_turns_whose_sweep_stays_on_the_table():
+    with_body = PlanSettings(room=ROOM, turn_room=TURN_ROOM, turn_body=BODY)
+    goal = np.array([-0.3, -0.05, math.radians(150.0)])
+    plan = plan_with_turns(goal, BOX, EDGE, AXES, with_body)
+    for leg in plan.legs:
+        if leg.turn:
+            fine = np.linspace(leg.poses[0, 2], leg.poses[-1, 2], 400)
+            poses = np.column_stack([np.full(400, leg.poses[0, 0]),
+                                     np.full(400, leg.poses[0, 1]), fine])
+            assert np.max(outside_by(np.array(BODY), poses, EDGE)) <= 1e-4
+    checker = make_checker(BOX, EDGE, ROOM, np.zeros(3), goal)
+    for leg in plan.legs:
+        assert np.max(checker.violations(leg.poses)) <= 1e-9
+    assert np.allclose(plan.legs[-1].goal, goal, atol=GOAL_TOL)

@@ -16,6 +16,7 @@ from pushviz_drake.core.turning import (
     turn_points,
     turn_pusher_command,
     turn_rate,
+    turn_body,
     turn_room_radius,
     turn_selection,
 )
@@ -116,3 +117,17 @@ def test_a_robot_off_its_contact_steers_back_and_never_pulls_away_from_the_face(
     _, omega = turn_pusher_command(contact - [0.02, 0.0], heading, contact, normal, 0.0,
                                    k_omega=2.0, max_speed=0.1, k_track=1.0)
     assert omega == pytest.approx(-2.0 * math.pi / 2.0)
+
+
+def test_the_turn_body_is_the_corners_and_the_robots_centres_a_clearance_farther_out():
+    body = turn_body(BOX, pusher_radius=RADIUS)
+    # Four corners, and the robots' centres for either sense (four positions).
+    assert body.shape == (8, 2)
+    reach = np.linalg.norm(body, axis=1)
+    corners, centres = reach[:4], reach[4:]
+    assert corners == pytest.approx(math.hypot(0.4, 0.2) + TURN_CLEARANCE)
+    assert centres == pytest.approx(math.hypot(0.4 - TURN_EDGE_MARGIN, 0.2 + RADIUS)
+                                    + TURN_CLEARANCE)
+    assert turn_room_radius(BOX, pusher_radius=RADIUS) == pytest.approx(reach.max())
+    assert turn_body(np.array([[0.0, 0.3], [-0.3, -0.2], [0.3, -0.2]]),
+                     pusher_radius=RADIUS).shape == (0, 2)
