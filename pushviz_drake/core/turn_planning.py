@@ -5,16 +5,17 @@ A turn in place (:mod:`pushviz_drake.core.turning`) changes the object's heading
 moving G, where what it sweeps (the object and its robots, ``PlanSettings.turn_body``, checked
 turn by turn: a quarter turn beside the table's edge may fit where the whole disc does not)
 lies inside the workspace and the pushers can go round the object before and after it (the
-footprint grown by ``room`` all round, as at a cusp). This is what a half turn on a small table needs: the single-face turning
-radius (0.54 m for G of a 0.8 x 0.4 m box) makes Reeds-Shepp paths between opposite headings
-longer than the table is wide.
+footprint grown by ``room`` all round, as at a cusp). This is what a half turn on a small
+table needs: the single-face turning radius (0.54 m for G of a 0.8 x 0.4 m box) makes
+Reeds-Shepp paths between opposite headings longer than the table is wide.
 
 The search is over pivots on a grid of the workspace with the least room any turn needs (and
-the object's pose now, and the start of the final straight push, when a turn fits there): for each, the
-shortest Reeds-Shepp paths (:class:`~pushviz_drake.core.planning.CarSpace`) from the start to
-the pivot and from the pivot to the target's final approach, over a set of headings at the
-pivot, priced as :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices its paths (length
-plus ``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per radian).
+the object's pose now, and the start of the final straight push, when a turn fits there):
+for each, the shortest Reeds-Shepp paths (:class:`~pushviz_drake.core.planning.CarSpace`)
+from the start to the pivot and from the pivot to the target's final approach, over a set of
+headings at the pivot, priced as :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices
+its paths (length plus ``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per
+radian).
 Candidates are checked cheapest first with the same validity test as every other path.
 """
 
@@ -26,7 +27,6 @@ import time
 import numpy as np
 
 from pushviz_drake.core.angles import wrap_angle
-from pushviz_drake.core.polygon import convex_hull_ccw
 from pushviz_drake.core.planning import (
     PATH_STEP,
     SWITCH_COST,
@@ -44,6 +44,7 @@ from pushviz_drake.core.planning import (
     outside_by,
     plan_manoeuvre,
 )
+from pushviz_drake.core.polygon import convex_hull_ccw
 
 #: Pivot grid spacing (m) and headings tried at a pivot.
 PIVOT_SPACING = 0.1

@@ -12,11 +12,11 @@ from pushviz_drake.core.turning import (
     TURN_CLEARANCE,
     TURN_EDGE_MARGIN,
     TURN_SPEED_FRACTION,
+    turn_body,
     turn_command,
     turn_points,
     turn_pusher_command,
     turn_rate,
-    turn_body,
     turn_room_radius,
     turn_selection,
 )
