@@ -2,14 +2,15 @@
 and latency compensation, on the planned runs.
 
     python tools/fault_table.py [--suite SUITE.yaml] [--first N] [--duration S] [--jobs 2]
-                                [--out DIR] [--rendered] [--only NAME ...]
+                                [--out DIR] [--rendered] [--only NAME ...] [--no-compare]
 
 Every scenario of the suite (default: examples/suites/khepera_paper_like_20.yaml; ``--first
 N``: its first N, e.g. 40 of the random 200) is run once per fault setting below with the
 scenario's controller (the ``auto`` planner by default) for ``--duration`` seconds (300: a
 planned run takes several legs), in projected mode; the settings whose fault the filter and
 the compensation are for (the image's) are run again without them
-(``controller.feature_filter: false``, ``latency_compensation: false``). ``--rendered`` adds
+(``controller.feature_filter: false``, ``latency_compensation: false``; not with
+``--no-compare``). ``--rendered`` adds
 the image faults in rendered mode. Results go to ``DIR/<setting>_<on|off>/`` through the batch
 runner (an interrupted table resumes), and the table is printed as Markdown and written to
 ``DIR/fault_table.md``, each row's successes also as a share of the no-fault row's.
@@ -136,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rendered", action="store_true", help="add the rendered image faults")
     parser.add_argument("--only", nargs="+", default=None, metavar="NAME",
                         help="only these settings (by name, e.g. latency)")
+    parser.add_argument("--no-compare", action="store_true",
+                        help="skip the runs without the filter and compensation")
     args = parser.parse_args(argv)
     suite_name, scenarios = load_suite(args.suite)
     if args.first:
@@ -148,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for setting in settings:
         runs = {}
-        for filtered in (True, False) if setting.compare else (True,):
+        for filtered in (True, False) if setting.compare and not args.no_compare else (True,):
             label = f"{_slug(setting)}_{'on' if filtered else 'off'}"
             print(f"{setting.name} ({setting.level}, {setting.mode}), "
                   f"{'with' if filtered else 'without'} filter and compensation",

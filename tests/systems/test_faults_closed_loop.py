@@ -154,6 +154,20 @@ def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
 
 @pytest.mark.slow
 @pytest.mark.timeout(PROJECTED_TIMEOUT)
+def test_a_box_heavier_than_planned_is_parked():
+    # 5 kg on mu = 0.3: 15 N of the robots' 16 N. The legs stall where the weaker robot's
+    # share no longer moves it; the replans, and the end game close to the target, park it.
+    scenario = _fig12()
+    scenario.object.mass = 5.0
+    scenario.duration = 300.0
+    result = run_scenario(scenario)
+    _assert_parks(result)
+    m = result.metrics
+    assert m["termination"] == "converged" and m["replans"] >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(PROJECTED_TIMEOUT)
 def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
     # 7 kg on mu = 0.3 needs 21 N to slide; the two robots give at most 16 N (they pivot it
     # a little at first). Once it has not moved 5 mm over 10 s of pushing, summed over the
