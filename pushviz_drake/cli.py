@@ -452,14 +452,14 @@ def _simulate_and_write(args, scenario, outputs, meshcat, before_simulation) -> 
     finally:
         for sink in sinks:
             sink.close()
-    m = result.metrics
+    m, why = result.metrics, f" ({result.stop_reason})" if result.stop_reason else ""
     converged = "-" if m["converged_time_s"] is None else f"{m['converged_time_s']:.1f}"
     if result.termination == "infeasible":  # (the robots did not move)
         print(f"{PROG}: {scenario.name}: {result.selection_message}", file=sys.stderr)
     print(
         f"{scenario.name}: {'SUCCESS' if m['success'] else 'FAILURE'}  position error "
-        f"{100 * m['final_position_error_m']:.2f} cm, yaw error "
-        f"{m['final_yaw_error_deg']:.2f} deg, converged at {converged} s, "
+        f"{100 * m['final_position_error_m']:.2f} cm, yaw error {m['final_yaw_error_deg']:.2f}"
+        f" deg, {result.termination}{why}, converged at {converged} s, "
         f"{m['sim_time_s']:.1f} s simulated in {m['wall_time_s']:.1f} s"
     )
     try:
