@@ -249,8 +249,10 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     Legs end where the object passes their end: the plan's next leg follows when it starts
     about there (:func:`on_next_leg`), else the rest is planned again from there (the plan
     may keep the face). A drift off the plan replans too, at most ``max_replans`` times
-    in all with the stalls. A replan that finds nothing on the way falls back to the paper's
-    single leg from where the object is."""
+    in all with the stalls. A stall close to the target is finished by the end game
+    (:mod:`~pushviz_drake.core.end_game`); elsewhere the paper's leg from there is offered
+    first. A replan that finds nothing on the way falls back to the paper's single leg from
+    where the object is."""
     if m is None:
         try:
             paper = select(H, H_t, None)
