@@ -395,6 +395,11 @@ class ServoOutput(SharedValue):
     lyapunov: float = math.nan
 
 
+#: Consecutive camera frames the image state must stay within the servo's tolerances before it
+#: stops: with 1 px of corner noise a single frame read a box 2 cm off as 2 px from its
+#: target (random 200 scenario 3); the kinematic loops, without noise, stop at the first.
+CONVERGE_FRAMES = 5
+
 #: Telemetry layout of the controller (one row per camera frame).
 CONTROLLER_TELEMETRY = (
     "active",
@@ -440,8 +445,9 @@ class VisualServoController(LeafSystem):
     (:func:`~pushviz_drake.core.turning.turn_command`: v = 0, omega in rad/s of the object's
     own plane from the yaw error to the goal).
 
-    Stops (command zero, latched in state) when rho_bar < ``rho_tolerance`` (px) and
-    |phi_bar| < ``phi_tolerance`` (rad).
+    Stops (command zero, latched in state) once rho_bar < ``rho_tolerance`` (px) and
+    |phi_bar| < ``phi_tolerance`` (rad) in ``CONVERGE_FRAMES`` consecutive frames of the last
+    leg: one frame of noisy corners can read the object several pixels nearer than it is.
     """
 
     def __init__(self, *, params: ServoParams, target_features: ImageFeatures):
@@ -457,7 +463,8 @@ class VisualServoController(LeafSystem):
         self._selection = self.DeclareAbstractInputPort(
             name="selection", model_value=AbstractValue.Make(SelectionStatus())
         )
-        self._converged = self.DeclareDiscreteState(1)
+        # [converged (latched), consecutive frames within tolerance so far]
+        self._converged = self.DeclareDiscreteState(2)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )
@@ -509,9 +516,15 @@ class VisualServoController(LeafSystem):
 
     def _update(self, context, discrete_state):
         out = self._servo.Eval(context)
+        if out.converged:
+            return
         final = self._selection.Eval(context).final
-        if out.active and not out.converged and final and self._within_tolerance(out.geometry):
-            discrete_state.get_mutable_vector(self._converged).SetAtIndex(0, 1.0)
+        within = out.active and final and self._within_tolerance(out.geometry)
+        state = discrete_state.get_mutable_vector(self._converged)
+        count = state.GetAtIndex(1) + 1.0 if within else 0.0
+        state.SetAtIndex(1, count)
+        if count >= CONVERGE_FRAMES:
+            state.SetAtIndex(0, 1.0)
 
     def _calc_servo(self, context, output):
         inputs = (self._features.Eval(context), self._selection.Eval(context))
