@@ -395,9 +395,9 @@ class ServoOutput(SharedValue):
     lyapunov: float = math.nan
 
 
-#: Consecutive camera frames the image state must stay within the servo's tolerances before it
-#: stops: with 1 px of corner noise a single frame read a box 2 cm off as 2 px from its
-#: target (random 200 scenario 3); the kinematic loops, without noise, stop at the first.
+#: Camera frames over which the servo averages rho_bar and |phi_bar| before it stops: with
+#: 1 px of corner noise a single frame read a box 2.2 cm off as 2 px from its target (random
+#: 200 scenario 3). The kinematic loops, without noise, stop at the first frame within.
 CONVERGE_FRAMES = 5
 
 #: Telemetry layout of the controller (one row per camera frame).
@@ -445,9 +445,11 @@ class VisualServoController(LeafSystem):
     (:func:`~pushviz_drake.core.turning.turn_command`: v = 0, omega in rad/s of the object's
     own plane from the yaw error to the goal).
 
-    Stops (command zero, latched in state) once rho_bar < ``rho_tolerance`` (px) and
-    |phi_bar| < ``phi_tolerance`` (rad) in ``CONVERGE_FRAMES`` consecutive frames of the last
-    leg: one frame of noisy corners can read the object several pixels nearer than it is.
+    Stops (command zero, latched in state) once the means of rho_bar and |phi_bar| over the
+    last ``CONVERGE_FRAMES`` frames of the last leg are below ``rho_tolerance`` (px) and
+    ``phi_tolerance`` (rad): one frame of noisy corners can read the object several pixels
+    nearer than it is, while the mean of a few still stops a servo whose noisy readings
+    straddle the tolerance.
     """
 
     def __init__(self, *, params: ServoParams, target_features: ImageFeatures):
@@ -463,8 +465,9 @@ class VisualServoController(LeafSystem):
         self._selection = self.DeclareAbstractInputPort(
             name="selection", model_value=AbstractValue.Make(SelectionStatus())
         )
-        # [converged (latched), consecutive frames within tolerance so far]
-        self._converged = self.DeclareDiscreteState(2)
+        # [converged (latched), frames of the last leg so far (up to CONVERGE_FRAMES), the
+        # last CONVERGE_FRAMES values of rho_bar, then of |phi_bar|]
+        self._converged = self.DeclareDiscreteState(2 + 2 * CONVERGE_FRAMES)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=period, offset_sec=0.0, update=self._update
         )
@@ -510,21 +513,22 @@ class VisualServoController(LeafSystem):
             active=True, converged=converged, geometry=geometry, command=command, lyapunov=value
         )
 
-    def _within_tolerance(self, geometry: ServoGeometry) -> bool:
-        s = geometry.state
-        return s.rho_bar < self._rho_tolerance and abs(s.phi_bar) < self._phi_tolerance
-
     def _update(self, context, discrete_state):
         out = self._servo.Eval(context)
         if out.converged:
             return
-        final = self._selection.Eval(context).final
-        within = out.active and final and self._within_tolerance(out.geometry)
         state = discrete_state.get_mutable_vector(self._converged)
-        count = state.GetAtIndex(1) + 1.0 if within else 0.0
-        state.SetAtIndex(1, count)
-        if count >= CONVERGE_FRAMES:
-            state.SetAtIndex(0, 1.0)
+        if not (out.active and self._selection.Eval(context).final):
+            state.SetAtIndex(1, 0.0)
+            return
+        k, s = CONVERGE_FRAMES, out.geometry.state
+        values = state.get_value()
+        rho = np.append(values[2:2 + k], s.rho_bar)[1:]
+        phi = np.append(values[2 + k:], abs(s.phi_bar))[1:]
+        count = min(values[1] + 1.0, k)
+        done = (count >= k and float(np.mean(rho)) < self._rho_tolerance
+                and float(np.mean(phi)) < self._phi_tolerance)
+        state.SetFromVector(np.concatenate([[float(done), count], rho, phi]))
 
     def _calc_servo(self, context, output):
         inputs = (self._features.Eval(context), self._selection.Eval(context))

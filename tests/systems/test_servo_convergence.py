@@ -1,5 +1,6 @@
-"""The servo stops only once the image state has stayed within its tolerances for
-CONVERGE_FRAMES frames: a single frame read near the target (noisy corners) does not stop it."""
+"""The servo stops once the means of rho_bar and |phi_bar| over the last CONVERGE_FRAMES frames
+are within its tolerances: a single frame read near the target (noisy corners) does not stop
+it, readings that straddle the tolerance do."""
 
 from __future__ import annotations
 
@@ -59,10 +60,22 @@ def test_one_frame_at_the_target_among_frames_away_from_it_does_not_stop_the_ser
     # A frame read at the target, then the object where it really is (30 cm short): no stop.
     assert not _frame(servo, context, at_target)
     assert not _frame(servo, context, far)
-    # Within tolerance frame after frame: the stop comes with the CONVERGE_FRAMES-th.
+    # At the target frame after frame: the stop comes with the CONVERGE_FRAMES-th.
     stopped = [_frame(servo, context, at_target) for _ in range(CONVERGE_FRAMES)]
     assert stopped == [False] * (CONVERGE_FRAMES - 1) + [True]
     # Latched: the object seen away again does not restart the servo.
     assert _frame(servo, context, far)
     assert servo.get_output_port(0).Eval(context).command.v == 0.0
     assert math.isfinite(servo.get_output_port(0).Eval(context).lyapunov)
+
+
+def test_readings_that_straddle_the_tolerance_stop_the_servo_on_their_mean():
+    servo, context, far = _servo()
+    tolerance = ServoParams.from_scenario(
+        load_scenario(EXAMPLES / "khepera_fig12.yaml")).rho_tolerance  # px, 1 px per mm here
+    # The object 0.5 mm inside the tolerance, read 1.5 mm either side of it in turn: every
+    # other frame alone is beyond the tolerance.
+    offsets = [(tolerance - 0.5 + (1.5 if k % 2 else -1.5)) / 1000.0 for k in range(12)]
+    stopped = [_frame(servo, context, _features(-d, 0.0, 0.0)) for d in offsets]
+    assert any(stopped)
+    assert stopped.index(True) <= CONVERGE_FRAMES
