@@ -97,7 +97,8 @@ def _share(summary: dict | None, reference: dict | None) -> str:
 def _stops(records: list[dict]) -> str:
     """How the failed runs ended, e.g. ``timeout 2, stopped (cannot move) 1``."""
     ends = Counter(
-        r.get("termination") + (f" ({r['stop_reason']})" if r.get("stop_reason") else "")
+        r.get("termination") + (f" ({r['stop_reason']})" if r.get("termination") == "stopped"
+                                else "")
         for r in records if not r.get("success"))
     return ", ".join(f"{end} {n}" for end, n in ends.most_common()) or "-"
 
