@@ -40,6 +40,14 @@ def _fig12(mode="projected", **faults):
     return scenario
 
 
+def _heavy_fig12(mass: float):
+    """Fig. 12 with a box of ``mass`` (kg) and time enough for the replans (300 s)."""
+    scenario = _fig12()
+    scenario.object.mass = mass
+    scenario.duration = 300.0
+    return scenario
+
+
 def _assert_parks(result):
     m, tol = result.metrics, result.scenario.success
     assert m["final_position_error_m"] < tol.position_tolerance, m
@@ -157,10 +165,7 @@ def test_lower_pusher_friction_than_planned_for_is_recovered_by_reselection():
 def test_a_box_heavier_than_planned_is_parked():
     # 5 kg on mu = 0.3: 15 N of the robots' 16 N. The legs stall where the weaker robot's
     # share no longer moves it; the replans, and the end game close to the target, park it.
-    scenario = _fig12()
-    scenario.object.mass = 5.0
-    scenario.duration = 300.0
-    result = run_scenario(scenario)
+    result = run_scenario(_heavy_fig12(5.0))
     _assert_parks(result)
     m = result.metrics
     assert m["termination"] == "converged" and m["replans"] >= 1
@@ -172,10 +177,7 @@ def test_a_box_too_heavy_to_push_ends_in_a_safe_stop():
     # 7 kg on mu = 0.3 needs 21 N to slide; the two robots give at most 16 N (they pivot it
     # a little at first). Once it has not moved 5 mm over 10 s of pushing, summed over the
     # replans, the robots halt with "cannot move".
-    scenario = _fig12()
-    scenario.object.mass = 7.0
-    scenario.duration = 300.0
-    result = run_scenario(scenario)
+    result = run_scenario(_heavy_fig12(7.0))
     m = _assert_halted(result, "cannot move")
     assert m["sim_time_s"] < MAX_CANNOT_MOVE_TIME
     pushing = result.column("phase") == Phase.PUSH
