@@ -86,8 +86,8 @@ class Frame:
     infeasible: bool = False
     #: ``lyapunov`` is the planner's path left, not V (the stall window restarts on a change).
     planned: bool = False
-    #: The object's homography (None: not seen) and whether the pushers push it in this
-    #: frame's commands (for the cannot-move test).
+    #: The object's homography (read only when ``object_seen``) and whether the pushers push
+    #: it in this frame's commands (for the cannot-move test).
     object_homography: np.ndarray | None = None
     pushing: bool = False
 
@@ -108,20 +108,18 @@ def next_phase_state(
     lost_timeout: float,
     assign_role: Callable[[], int | None],
     still_test: StillTest | None = None,
-    period: float = 0.0,
 ) -> PhaseState:
     """The state after ``frame``: lost-sight halt, phase advance, stall detection and
     re-selection, and the role. ``assign_role()`` gives the pusher taking P_L from this frame,
     or None while it cannot be told (a pusher unseen); it is called only when the role is
     still open and the pushers are not retreating. With ``still_test`` an object that has
-    not moved over its duration of pushing (frames ``period`` s apart) halts the pushers
-    ("cannot move")."""
+    not moved over its duration of pushing halts the pushers ("cannot move")."""
     if state.phase in (Phase.DONE, Phase.STOPPED):
         return state
     if still_test is not None:
         still, cannot_move = still_step(
             state.still, frame.object_homography if frame.object_seen else None,
-            pushing=frame.pushing and state.phase == Phase.PUSH, dt=period, test=still_test)
+            pushing=frame.pushing and state.phase == Phase.PUSH, test=still_test)
         state = dataclasses.replace(state, still=still)
         if cannot_move:
             return dataclasses.replace(state, phase=Phase.STOPPED, stop_reason="cannot move")

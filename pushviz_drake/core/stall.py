@@ -74,15 +74,16 @@ class StillTest:
     """When a pushed object counts as one the pushers cannot move: it has not moved more than
     ``distance`` (m, for G and for the point ``arm`` m out along its x axis) over ``duration``
     seconds of pushing (summed over push phases: the retreats and approaches between them
-    do not count, and any motion restarts the sum)."""
+    do not count, and any motion restarts the sum), in frames ``period`` seconds apart."""
 
     duration: float
     distance: float
     arm: float
+    period: float
 
     def __post_init__(self):
-        if not (self.duration > 0.0 and self.distance > 0.0 and self.arm > 0.0):
-            raise ValueError("StillTest: duration, distance and arm must be > 0")
+        if min(self.duration, self.distance, self.arm, self.period) <= 0.0:
+            raise ValueError("StillTest: duration, distance, arm and period must be > 0")
 
 
 def object_motion(H: np.ndarray, window: StillWindow, arm: float) -> float:
@@ -95,9 +96,9 @@ def object_motion(H: np.ndarray, window: StillWindow, arm: float) -> float:
     return float(max(np.hypot(*then[0]), np.hypot(then[1, 0] - arm, then[1, 1])))
 
 
-def still_step(window: StillWindow | None, H: np.ndarray | None, *, pushing: bool, dt: float,
+def still_step(window: StillWindow | None, H: np.ndarray | None, *, pushing: bool,
                test: StillTest) -> tuple[StillWindow | None, bool]:
-    """Advance the cannot-move test by one frame of ``dt`` seconds; returns (the window to keep,
+    """Advance the cannot-move test by one frame (``test.period``); returns (the window to keep,
     cannot move). ``H``: the object's homography this frame (None: not seen, nothing
     changes); ``pushing``: the pushers push this frame. The window restarts where the object
     is whenever it has moved more than ``test.distance`` since the last start."""
@@ -106,5 +107,5 @@ def still_step(window: StillWindow | None, H: np.ndarray | None, *, pushing: boo
     if window is None or object_motion(H, window, test.arm) > test.distance:
         g, a = apply_homography(np.asarray(H, dtype=float), np.array([[0.0, 0.0], [test.arm, 0.0]]))
         return StillWindow((float(g[0]), float(g[1])), (float(a[0]), float(a[1]))), False
-    pushed = window.pushed + (dt if pushing else 0.0)
+    pushed = window.pushed + (test.period if pushing else 0.0)
     return dataclasses.replace(window, pushed=pushed), pushed >= test.duration

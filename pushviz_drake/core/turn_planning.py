@@ -113,7 +113,7 @@ def sweep_clear(workspace: np.ndarray, settings: PlanSettings, pivot, yaw_from: 
     keeps what it sweeps inside the convex CCW ``workspace``: the disc of
     ``settings.turn_room`` fits there, or every point of ``settings.turn_body`` does at
     headings ``SWEEP_STEP`` apart along the turn."""
-    if len(_fits(workspace, settings.turn_room, [pivot])):
+    if _depths(workspace, [pivot])[0] >= settings.turn_room:
         return True
     body = _body(settings)
     if body is None:
@@ -128,14 +128,20 @@ def sweep_clear(workspace: np.ndarray, settings: PlanSettings, pivot, yaw_from: 
 def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
     """Those of ``points`` (K, 2) with the disc of ``radius`` about them inside the convex
     CCW ``workspace``."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    return points[_depths(workspace, points) >= radius]
+
+
+def _depths(workspace: np.ndarray, points) -> np.ndarray:
+    """(K,) how deep each of ``points`` (K, 2) lies inside the convex CCW ``workspace`` (m:
+    its distance to the nearest edge's line; negative outside)."""
     region = np.asarray(workspace, dtype=float)
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     edges = np.roll(region, -1, axis=0) - region
     inward = np.column_stack([-edges[:, 1], edges[:, 0]])
     inward /= np.linalg.norm(inward, axis=1, keepdims=True)
-    depth = np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :], inward),
-                   axis=1)
-    return points[depth >= radius]
+    return np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :], inward),
+                  axis=1)
 
 
 def _body(settings: PlanSettings) -> np.ndarray | None:
@@ -161,8 +167,7 @@ def _sweeps(pivots: np.ndarray, headings: np.ndarray, workspace: np.ndarray,
     """(P, H, H): the turn about pivot p from heading j1 to heading j2 (the short way) is
     :func:`sweep_clear`, for all at once: the turn body tried at ``SWEEP_STEP`` headings."""
     n_p, n_h = len(pivots), len(headings)
-    disc = np.zeros(n_p, dtype=bool)
-    disc[[i for i, c in enumerate(pivots) if len(_fits(workspace, settings.turn_room, [c]))]] = True
+    disc = _depths(workspace, pivots) >= settings.turn_room
     body = _body(settings)
     if body is None:
         return np.broadcast_to(disc[:, None, None], (n_p, n_h, n_h)).copy()

@@ -143,7 +143,8 @@ class PushPhaseAdapter(LeafSystem):
         self._obstacle = inflate_polygon(np.asarray(footprint, float), radius + clearance)
         arm = float(np.max(np.hypot(*np.asarray(footprint, float).T)))
         self._still_test = None if phases.cannot_move_time <= 0.0 else StillTest(
-            duration=phases.cannot_move_time, distance=phases.still_distance, arm=arm)
+            duration=phases.cannot_move_time, distance=phases.still_distance, arm=arm,
+            period=phases.period)
         self._features = self.DeclareAbstractInputPort(
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
@@ -242,7 +243,7 @@ class PushPhaseAdapter(LeafSystem):
             reselections=status.replans,
             infeasible=bool(status.infeasible),
             planned=status.remaining is not None,
-            object_homography=features.object_homography if features.valid else None,
+            object_homography=features.object_homography,
             pushing=self._push_speed(commands) >= STILL_PUSH_SPEED,
         )
         p = self._phases
@@ -255,7 +256,6 @@ class PushPhaseAdapter(LeafSystem):
             lost_timeout=p.lost_timeout,
             assign_role=lambda: self._assign_role(features, status.selection),
             still_test=self._still_test,
-            period=p.period,
         )
         discrete_state.get_mutable_vector(self._state).SetFromVector(_pack(new))
 

@@ -255,12 +255,12 @@ def test_a_stop_reason_outside_the_known_ones_is_refused():
 
 def test_pushing_an_object_that_does_not_move_stops_with_cannot_move():
     H = np.diag([1000.0, 1000.0, 1.0])
-    test = StillTest(duration=1.0, distance=0.005, arm=0.4)
+    test = StillTest(duration=1.0, distance=0.005, arm=0.4, period=0.1)
     state = _state(Phase.PUSH)
     frame = dataclasses.replace(SEEN, object_homography=H, pushing=True)
     for k in range(12):
         state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
-                                 assign_role=lambda: 0, still_test=test, period=0.1, **LIMITS)
+                                 assign_role=lambda: 0, still_test=test, **LIMITS)
         if state.phase == Phase.STOPPED:
             break
     assert state.phase == Phase.STOPPED and state.stop_reason == "cannot move"
@@ -269,5 +269,5 @@ def test_pushing_an_object_that_does_not_move_stops_with_cannot_move():
     state = _state(Phase.TRAVEL)
     for k in range(30):
         state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
-                                 assign_role=lambda: 0, still_test=test, period=0.1, **LIMITS)
+                                 assign_role=lambda: 0, still_test=test, **LIMITS)
     assert state.phase != Phase.STOPPED

@@ -82,12 +82,12 @@ def _H(x=0.0, y=0.0, yaw=0.0):
                      [0.0, 0.0, 1.0]])
 
 
-TEST = StillTest(duration=10.0, distance=0.005, arm=0.45)
 DT = 0.1
+TEST = StillTest(duration=10.0, distance=0.005, arm=0.45, period=DT)
 
 
 def test_motion_is_measured_in_the_object_frame_for_a_shift_and_for_a_turn():
-    window, _ = still_step(None, _H(), pushing=True, dt=DT, test=TEST)
+    window, _ = still_step(None, _H(), pushing=True, test=TEST)
     assert object_motion(_H(0.003, -0.004), window, TEST.arm) == pytest.approx(0.005)
     # A turn about G moves the corner arm out by arm * angle.
     assert object_motion(_H(yaw=0.01), window, TEST.arm) == pytest.approx(
@@ -99,8 +99,7 @@ def test_an_object_pushed_without_moving_cannot_be_moved_after_the_pushing_time(
     for k in range(250):
         # Half the frames the pushers do not push (they go round between attempts): only the
         # pushed time counts. The object creeps 1 mm in all, under still_distance.
-        window, cannot = still_step(window, _H(k * 1e-3 / 250), pushing=k % 2 == 0, dt=DT,
-                                    test=TEST)
+        window, cannot = still_step(window, _H(k * 1e-3 / 250), pushing=k % 2 == 0, test=TEST)
         flags.append(cannot)
     first = flags.index(True)
     assert first == pytest.approx(2 * TEST.duration / DT, abs=2)
@@ -110,12 +109,12 @@ def test_an_object_that_moves_restarts_the_test_and_an_unseen_one_changes_nothin
     window, cannot = None, False
     for k in range(200):
         # 1 mm/s: 5 mm every 5 s of pushing, less than the 10 s the test needs.
-        window, cannot = still_step(window, _H(k * DT * 1e-3), pushing=True, dt=DT, test=TEST)
+        window, cannot = still_step(window, _H(k * DT * 1e-3), pushing=True, test=TEST)
         assert not cannot
-    kept, cannot = still_step(window, None, pushing=True, dt=DT, test=TEST)
+    kept, cannot = still_step(window, None, pushing=True, test=TEST)
     assert kept == window and not cannot
 
 
 def test_the_test_refuses_settings_that_cannot_work():
     with pytest.raises(ValueError):
-        StillTest(duration=0.0, distance=0.005, arm=0.4)
+        StillTest(duration=0.0, distance=0.005, arm=0.4, period=0.1)
