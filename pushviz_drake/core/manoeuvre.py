@@ -257,9 +257,9 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     its face is the plan). ``stall``: the pushers gave up on this leg (replan). ``current_y``:
     the motion direction pushed now (None during a turn in place). ``homing_ready``: the M
     selection is held for homing. ``turn_response``: the object's turn over the commanded
-    turn so far, read where a replan is made (:mod:`~pushviz_drake.core.turn_response`): an object that
-    turns much less than commanded (a box heavier than planned) is planned and steered
-    from then on with a turning radius that much larger (``Manoeuvre.radius_scale``).
+    turn so far (:mod:`~pushviz_drake.core.turn_response`), read where a replan is made: an
+    object that turns much less than commanded (a box heavier than planned) is planned and
+    steered from then on with a turning radius that much larger (``Manoeuvre.radius_scale``).
 
     Legs end where the object passes their end: the plan's next leg follows when it starts
     about there (:func:`on_next_leg`), else the rest is planned again from there (the plan
