@@ -25,6 +25,9 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
   batch's throughput over each gauge factor (their mean), so that runs on two machines
   compare; the load average at the start and at the end;
 - the previous BENCHMARKS.md's tables, kept beside the new ones under "The previous run".
+- with ``--baseline DIR`` (a checkout of older code, e.g. the 2026-12-14 run's, commit
+  6a24786): the Fig. 12 projected and kinematic runs of both, alternating
+  (``tools/bench_baseline.py``), and this checkout's speed over the older one's;
 - with ``--suite200``: the wall time of the 200-scenario random Khepera suite in projected
   mode with 2 workers (10-15 minutes; ``--keep DIR`` keeps its results and summary figure).
 
@@ -47,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_baseline import baseline_lines, compare  # noqa: E402
 from bench_parts import in_child, previous_run, render_frames  # noqa: E402
 from bench_report import batch_lines, headline_lines, parts_lines  # noqa: E402
 from gauge import gauge, gauge_lines, mean_gauge  # noqa: E402
@@ -363,6 +367,8 @@ def main(argv=None) -> int:
     parser.add_argument("--keep", type=Path, default=None, metavar="DIR",
                         help="with --suite200: write that batch's results to DIR (emptied "
                         "first) instead of a temporary folder")
+    parser.add_argument("--baseline", type=Path, default=None, metavar="DIR",
+                        help="also run the Fig. 12 runs of the checkout in DIR side by side")
     parser.add_argument("--only", default=None, metavar="PARTS",
                         help="comma-separated subset to measure and print, not written unless "
                         f"--out is given: {','.join(PARTS)}")
@@ -391,6 +397,7 @@ def main(argv=None) -> int:
         runs.append(run_timing(mode))
     print("the projected run against the plant replaying its commands ...", file=sys.stderr)
     replay = in_child("replay")
+    against = None if args.baseline is None else compare(args.baseline)
     batches = []
     for mode in ("kinematic", "projected", "rendered"):
         for jobs in (1, 2):
@@ -426,6 +433,8 @@ def main(argv=None) -> int:
         "",
         *headline_lines(by_mode, rendered, replay, suite200, machine),
         "",
+        *([] if against is None else ["## Against the older code", "",
+                                      *baseline_lines(against, args.baseline), ""]),
         "## Per frame: feature extraction + control (ms)",
         "",
         f"{args.frames} rendered frames of the Fig. 12 scene along the start-target path.",
