@@ -75,8 +75,8 @@ class Manoeuvre:
     planning_time: float = 0.0
     #: Why no plan exists ("" while one does or none was asked for).
     infeasible: str = ""
-    #: Factor on the turning radius, from the object's measured turn response (1: as
-    #: planned; :mod:`~pushviz_drake.core.turn_response`).
+    #: Factor on the selections' sliding radius (the servo's curvature limit (44)), from the
+    #: object's measured turn response (1: as planned; :mod:`~pushviz_drake.core.turn_response`).
     radius_scale: float = 1.0
 
     @property
@@ -111,13 +111,6 @@ class PlannerContext:
 
     def axes(self) -> tuple[PushAxis, ...]:
         return push_axes(self.footprint, self.radius_of)
-
-    def scaled(self, factor: float) -> PlannerContext:
-        """This context with every turning radius ``factor`` times as large."""
-        if factor == 1.0:
-            return self
-        radius_of = self.radius_of
-        return dataclasses.replace(self, radius_of=lambda y: factor * radius_of(y))
 
 
 def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,
@@ -258,8 +251,9 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     the motion direction pushed now (None during a turn in place). ``homing_ready``: the M
     selection is held for homing. ``turn_response``: the object's turn over the commanded
     turn so far (:mod:`~pushviz_drake.core.turn_response`), read where a replan is made: an
-    object that turns much less than commanded (a box heavier than planned) is planned and
-    steered from then on with a turning radius that much larger (``Manoeuvre.radius_scale``).
+    object that turns much less than commanded (a box heavier than planned) is steered from
+    then on with a sliding radius that much larger (``Manoeuvre.radius_scale``): the servo's
+    limit (44) then asks only for turns the object makes.
 
     Legs end where the object passes their end: the plan's next leg follows when it starts
     about there (:func:`on_next_leg`), else the rest is planned again from there (the plan
@@ -294,7 +288,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         return _leg_step(context, select, m, H, H_t, t, new_face=True)
     if stall:
         m = _rescaled(m, turn_response)
-        context, select = _scaled(context, select, m.radius_scale)
+        select = _scaled(select, m.radius_scale)
         # Close to the target the end game finishes (a turn in place, a straight leg onto
         # it); else the paper's own leg from here, when the law would park the object on
         # it (unless that leg is the one that stalled); else a new plan.
@@ -309,7 +303,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
     if event == "leg done" or (event == "drift" and m.replans < max_replans):
         m = _rescaled(m, turn_response)
-        context, select = _scaled(context, select, m.radius_scale)
+        select = _scaled(select, m.radius_scale)
         if event == "leg done" and on_next_leg(m, H, context):
             # The plan goes on: its next leg starts about where the object is.
             m = dataclasses.replace(m, legs=m.legs + (leg_record(m, H_t, t),))
@@ -328,11 +322,11 @@ def _rescaled(m: Manoeuvre, turn_response: float | None) -> Manoeuvre:
     return dataclasses.replace(m, radius_scale=radius_scale(turn_response, m.radius_scale))
 
 
-def _scaled(context: PlannerContext, select, factor: float):
-    """The context and the selector with every turning radius (a selection's sliding radius,
-    which bounds the servo's curvature through (44)) ``factor`` times as large."""
+def _scaled(select, factor: float):
+    """The selector with its selections' sliding radius, which bounds the servo's curvature
+    through (44), ``factor`` times as large."""
     if factor == 1.0:
-        return context, select
+        return select
 
     def scaled_select(H, H_goal, only):
         selection = select(H, H_goal, only)
@@ -340,7 +334,7 @@ def _scaled(context: PlannerContext, select, factor: float):
             return selection
         return dataclasses.replace(selection,
                                    sliding_radius=factor * selection.sliding_radius)
-    return context.scaled(factor), scaled_select
+    return scaled_select
 
 
 def _paper_choice(select, H, H_t):
@@ -392,7 +386,7 @@ def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> Au
     # Along a leg the servo steers G (the plan's point) after the carrot; the face's point M
     # takes over when the last leg homes on the target.
     track = dataclasses.replace(home, reference=np.zeros(2),
-                                sliding_radius=context.radius_of(direction))
+                                sliding_radius=m.radius_scale * context.radius_of(direction))
     homing = goal is H_t
     return AutoStep(m, "leg", selection=home if homing else track,
                     home=None if homing else home, goal=None if homing else goal,

@@ -1,7 +1,7 @@
 """How much of the commanded turn the object makes: the turning radius a heavier box allows.
 
-Plans and the servo's limit (43)-(44) use the turning radius the pushes give the planned box
-(D / mu times ``turn_radius_factor``, measured in the plant: docs/planner.md). A box heavier
+The servo's limit (43)-(44) bounds the commanded curvature by the sliding radius D / mu the
+pushes give the planned box (docs/planner.md). A box heavier
 than planned turns less. The Khepera drives have an effort limit; with a 5 kg box the robot
 on the outside of a turn reaches it while the inner one still holds its speed, and the two
 then push side by side. The object goes nearly straight, alpha_bar grows, and the leg stalls
@@ -16,9 +16,11 @@ makes.
 same period. It fits only while the pushers push along a face: least squares through the
 origin, ratio = sum(omega dt dtheta) / sum((omega dt)^2). Once the commanded turn adds up
 to ``MIN_COMMANDED_TURN``, the ratio is an estimate. :func:`radius_scale` turns a ratio
-below ``SLOW_RESPONSE`` into a factor on the plan's turning radius and on the selections'
-sliding radius, which bounds the servo's commanded curvature through (44). The factor never
-shrinks during a run.
+below ``SLOW_RESPONSE`` into a factor on the selections' sliding radius, and so on the
+servo's commanded curvature through (44), from the next leg on. The factor never shrinks
+during a run. The plans keep the planned radius: plans made with three times the radius
+took long detours on which a robot left the view (Fig. 12 with a 5 kg box), and parked no
+more of the random 40 (30 against 31 of 40).
 """
 
 from __future__ import annotations

@@ -178,9 +178,9 @@ def plan_metrics(result) -> dict:
     out.update(legs=len(legs) or int(m.paper_leg), face_switches=switches, replans=m.replans,
                planning_time_s=m.planning_time, leg_records=legs,
                turn_radius_scale=m.radius_scale)
-    # The tightest turn used: the plan's smallest radius without its margin and without the
-    # factor a slow turn response put on it later, or none (0) when the object turned in place.
-    radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor / m.radius_scale
+    # The tightest turn used: the plan's smallest radius without its margin, or none (0)
+    # when the object turned in place.
+    radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor
               if m.plan is not None else None)
     if radius and any(r.turn for r in m.legs):
         radius = 0.0

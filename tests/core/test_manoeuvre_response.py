@@ -1,5 +1,5 @@
-"""The auto planner and a slow turn response: a replan after the object turned far less than
-commanded plans and steers with a larger turning radius (core.manoeuvre, core.turn_response)."""
+"""The auto planner and a slow turn response: after the object turned far less than commanded,
+the servo is steered with a larger turning radius (core.manoeuvre, core.turn_response)."""
 
 from __future__ import annotations
 
@@ -52,13 +52,12 @@ def test_an_object_that_follows_the_turn_is_replanned_as_planned(ratio):
     assert all(axis.radius == RADIUS for axis in step.manoeuvre.plan.axes)
 
 
-def test_an_object_that_turns_a_fifth_is_replanned_with_the_largest_radius():
+def test_an_object_that_turns_a_fifth_keeps_its_plan_and_the_largest_factor():
     m = _stall(0.2).manoeuvre
     assert m.radius_scale == MAX_RADIUS_SCALE
-    assert all(axis.radius == pytest.approx(MAX_RADIUS_SCALE * RADIUS) for axis in m.plan.axes)
-    # The curved leg the planned radius allows is no longer one: the gentler plan switches
-    # faces instead.
-    assert len(_stall(None).manoeuvre.plan.legs) == 1 and len(m.plan.legs) > 1
+    # The plan keeps the planned radius (a larger one makes long detours that leave the
+    # view); the servo's limit carries the factor.
+    assert all(axis.radius == RADIUS for axis in m.plan.axes)
 
 
 def test_the_servo_limit_follows_the_larger_radius():
