@@ -172,8 +172,6 @@ def MakePushController(  # noqa: N802
     builder.Connect(selector.GetOutputPort("selection"), adapter.GetInputPort("selection"))
     builder.Connect(servo.GetOutputPort("servo"), adapter.GetInputPort("servo"))
     builder.Connect(adapter.GetOutputPort("reselect"), selector.GetInputPort("reselect"))
-    builder.Connect(adapter.GetOutputPort("turn_response"),
-                    selector.GetInputPort("turn_response"))
     for name in kind.command_ports:
         builder.ExportOutput(adapter.GetOutputPort(name), name)
     for name in kind.feedback_ports:

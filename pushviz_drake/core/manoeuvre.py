@@ -40,7 +40,6 @@ from pushviz_drake.core.planning import (
     rigid_pose,
 )
 from pushviz_drake.core.turn_planning import MIN_TURN, plan_with_turns, turn_fits
-from pushviz_drake.core.turn_response import radius_scale
 from pushviz_drake.core.turning import turn_selection
 
 
@@ -75,9 +74,6 @@ class Manoeuvre:
     planning_time: float = 0.0
     #: Why no plan exists ("" while one does or none was asked for).
     infeasible: str = ""
-    #: Factor on the selections' sliding radius (the servo's curvature limit (44)), from the
-    #: object's measured turn response (1: as planned; :mod:`~pushviz_drake.core.turn_response`).
-    radius_scale: float = 1.0
 
     @property
     def leg(self):
@@ -241,19 +237,14 @@ class AutoStep:
 
 
 def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: float, *,
-              stall: bool, current_y, homing_ready: bool, max_replans: int,
-              turn_response: float | None = None) -> AutoStep:
+              stall: bool, current_y, homing_ready: bool, max_replans: int) -> AutoStep:
     """The ``auto`` planner's decision for one frame with valid features (``H``: the object's
     homography now, ``H_t``: the target's). ``select(H, H_goal, only)`` is the selector's
     choice of points (Secs. 4-5) for a motion direction ``only`` (None: the paper's own
     choice). ``m`` None: the first frame (plan, or the paper's leg when one forward leg along
     its face is the plan). ``stall``: the pushers gave up on this leg (replan). ``current_y``:
     the motion direction pushed now (None during a turn in place). ``homing_ready``: the M
-    selection is held for homing. ``turn_response``: the object's turn over the commanded
-    turn so far (:mod:`~pushviz_drake.core.turn_response`), read where a replan is made: an
-    object that turns much less than commanded (a box heavier than planned) is steered from
-    then on with a sliding radius that much larger (``Manoeuvre.radius_scale``): the servo's
-    limit (44) then asks only for turns the object makes.
+    selection is held for homing.
 
     Legs end where the object passes their end: the plan's next leg follows when it starts
     about there (:func:`on_next_leg`), else the rest is planned again from there (the plan
@@ -287,8 +278,6 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
                             message="no plan; one leg, as (42) allows")
         return _leg_step(context, select, m, H, H_t, t, new_face=True)
     if stall:
-        m = _rescaled(m, turn_response)
-        select = _scaled(select, m.radius_scale)
         # Close to the target the end game finishes (a turn in place, a straight leg onto
         # it); else the paper's own leg from here, when the law would park the object on
         # it (unless that leg is the one that stalled); else a new plan.
@@ -302,8 +291,6 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
         return AutoStep(m, "wait")
     m, goal, event = goal_for(m, H, H_t, context.follow_settings, t)
     if event == "leg done" or (event == "drift" and m.replans < max_replans):
-        m = _rescaled(m, turn_response)
-        select = _scaled(select, m.radius_scale)
         if event == "leg done" and on_next_leg(m, H, context):
             # The plan goes on: its next leg starts about where the object is.
             m = dataclasses.replace(m, legs=m.legs + (leg_record(m, H_t, t),))
@@ -315,26 +302,6 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
     if goal is H_t and homing_ready:
         return AutoStep(m, "home")
     return AutoStep(m, "follow", goal=None if goal is H_t else goal)
-
-
-def _rescaled(m: Manoeuvre, turn_response: float | None) -> Manoeuvre:
-    """``m`` with its radius factor after the measured ``turn_response``."""
-    return dataclasses.replace(m, radius_scale=radius_scale(turn_response, m.radius_scale))
-
-
-def _scaled(select, factor: float):
-    """The selector with its selections' sliding radius, which bounds the servo's curvature
-    through (44), ``factor`` times as large."""
-    if factor == 1.0:
-        return select
-
-    def scaled_select(H, H_goal, only):
-        selection = select(H, H_goal, only)
-        if selection.turn:
-            return selection
-        return dataclasses.replace(selection,
-                                   sliding_radius=factor * selection.sliding_radius)
-    return scaled_select
 
 
 def _paper_choice(select, H, H_t):
@@ -386,7 +353,7 @@ def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> Au
     # Along a leg the servo steers G (the plan's point) after the carrot; the face's point M
     # takes over when the last leg homes on the target.
     track = dataclasses.replace(home, reference=np.zeros(2),
-                                sliding_radius=m.radius_scale * context.radius_of(direction))
+                                sliding_radius=context.radius_of(direction))
     homing = goal is H_t
     return AutoStep(m, "leg", selection=home if homing else track,
                     home=None if homing else home, goal=None if homing else goal,

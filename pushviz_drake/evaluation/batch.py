@@ -37,7 +37,7 @@ CSV_COLUMNS = (
     "converged_time_s", "initial_yaw_error_deg", "object_path_length_m",
     "reference_path_length_m", "dubins_length_m", "path_ratio", "reselections",
     "planner", "legs", "face_switches", "replans", "repositioning_m", "planning_time_s",
-    "multiface_length_m", "multiface_path_ratio", "turn_radius_scale",
+    "multiface_length_m", "multiface_path_ratio",
     "contact_loss_s", "sim_time_s", "wall_time_s", "error",
 )
 

@@ -167,7 +167,7 @@ def plan_metrics(result) -> dict:
     out = {"planner": s.controller.planner, "repositioning_m": reposition,
            "legs": None, "face_switches": 0, "replans": max(0, result.selections - 1),
            "planning_time_s": None, "multiface_length_m": None, "multiface_path_ratio": None,
-           "leg_records": None, "turn_radius_scale": None}
+           "leg_records": None}
     if m is None:
         return out
     legs = [dict(direction=list(r.direction), goal_point_px=list(r.goal_point),
@@ -176,8 +176,7 @@ def plan_metrics(result) -> dict:
     switches = sum(1 for a, b in zip(m.legs, m.legs[1:], strict=False)
                    if float(np.dot(a.direction, b.direction)) < 0.999)
     out.update(legs=len(legs) or int(m.paper_leg), face_switches=switches, replans=m.replans,
-               planning_time_s=m.planning_time, leg_records=legs,
-               turn_radius_scale=m.radius_scale)
+               planning_time_s=m.planning_time, leg_records=legs)
     # The tightest turn used: the plan's smallest radius without its margin, or none (0)
     # when the object turned in place.
     radius = (m.plan.axes[0].radius / s.controller.turn_radius_factor

@@ -268,7 +268,6 @@ class DirectionAndPointSelector(LeafSystem):
         input_ports:
         - features
         - reselect
-        - turn_response
         output_ports:
         - selection
 
@@ -276,9 +275,6 @@ class DirectionAndPointSelector(LeafSystem):
     - ``reselect`` (1,), optional: the number of the selection that the pushers gave up on
       (a stall); when it equals the current count, the task is chosen again from the current
       image. Unconnected, the selection is made once.
-    - ``turn_response`` (1,), optional: the adapter's fit of the object's turn to the commanded
-      turn (nan: none yet); the ``auto`` planner reads it where it replans
-      (:mod:`pushviz_drake.core.turn_response`).
     - ``selection``: ``SelectionStatus``; its ``selection`` is set at the first frame with
       valid features and then kept until a re-selection is asked for.
 
@@ -303,7 +299,6 @@ class DirectionAndPointSelector(LeafSystem):
             name="features", model_value=AbstractValue.Make(ImageFeatures())
         )
         self._reselect = self.DeclareVectorInputPort(name="reselect", size=1)
-        self._turn_response = self.DeclareVectorInputPort(name="turn_response", size=1)
         self._state = self.DeclareAbstractState(AbstractValue.Make(SelectionStatus()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             period_sec=params.period, offset_sec=0.0, update=self._update
@@ -345,12 +340,6 @@ class DirectionAndPointSelector(LeafSystem):
     def _select(self, H, H_goal, only):
         return select_task(H, H_goal, self._footprint, only=only, **self._settings)
 
-    def _response_ratio(self, context) -> float | None:
-        if not self._turn_response.HasValue(context):
-            return None
-        ratio = float(self._turn_response.Eval(context)[0])
-        return None if math.isnan(ratio) else ratio
-
     def _auto_update(self, context, status: SelectionStatus) -> SelectionStatus:
         """Plan at the first valid frame; then follow the legs, a new selection at each face
         switch, and replan after a stall (the adapter's ``reselect`` request) or a drift off
@@ -369,7 +358,6 @@ class DirectionAndPointSelector(LeafSystem):
                 current_y=None if status.selection is None or status.selection.turn
                 else status.selection.y_O,
                 homing_ready=status.home is not None, max_replans=self._max_replans,
-                turn_response=self._response_ratio(context),
             )
         except (ContourError, ValueError) as e:
             return dataclasses.replace(status, selection=None, message=f"no selection: {e}")

@@ -29,7 +29,6 @@ from pushviz_drake.core.push_phases import (
     reselect_request,
 )
 from pushviz_drake.core.stall import StallWindow, StillTest, StillWindow
-from pushviz_drake.core.turn_response import TurnResponse, pack, response_step, unpack
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 
@@ -73,11 +72,6 @@ class PushPhaseParams:
             cannot_move_time=float(k.cannot_move_time),
             still_distance=float(k.still_distance),
         )
-
-
-def _ratio_or_nan(response: TurnResponse) -> float:
-    ratio = response.ratio()
-    return np.nan if ratio is None else ratio
 
 
 def all_seen(features: ImageFeatures) -> bool:
@@ -127,8 +121,7 @@ def _unpack(vector: np.ndarray) -> PhaseState:
 
 class PushPhaseAdapter(LeafSystem):
     """Base of a pusher adapter: the ``features``, ``selection`` and ``servo`` input ports,
-    the phase state and its periodic update, and the ``reselect``, ``turn_response`` and
-    ``telemetry`` outputs.
+    the phase state and its periodic update, and the ``reselect`` and ``telemetry`` outputs.
 
     ``radius``: the pushers' (m); the approach plans around ``footprint`` (the object's, in its
     own frame) grown by ``radius + clearance`` (``self._obstacle``). The role (the pusher
@@ -139,11 +132,7 @@ class PushPhaseAdapter(LeafSystem):
     :meth:`_commands_ticket`) and provides ``_telemetry_middle(context, commands)`` (its own
     telemetry columns, between the shared ``phase, role_of_left_point, selection_count`` and
     ``seen, stop_reason``) and ``_push_speed(commands)`` (the fastest pusher's commanded
-    speed, m/s: whether they push, for the cannot-move test).
-
-    ``turn_response`` (1,): the object's turn over the turn the servo commanded, while the
-    pushers pushed along a face so far (:class:`~pushviz_drake.core.turn_response.TurnResponse`,
-    a second discrete state); nan until enough turn was commanded."""
+    speed, m/s: whether they push, for the cannot-move test)."""
 
     def __init__(
         self, phases: PushPhaseParams, *, radius: float, footprint: np.ndarray, clearance: float
@@ -166,7 +155,6 @@ class PushPhaseAdapter(LeafSystem):
             name="servo", model_value=AbstractValue.Make(ServoOutput())
         )
         self._state = self.DeclareDiscreteState(_pack(PhaseState.initial()))
-        self._response = self.DeclareDiscreteState(pack(TurnResponse()))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=phases.period, offset_sec=0.0, update=self._update
         )
@@ -193,13 +181,6 @@ class PushPhaseAdapter(LeafSystem):
             prerequisites_of_calc={self.xd_ticket()},
         )
         self.DeclareVectorOutputPort(
-            name="turn_response",
-            model_value=BasicVector(1),
-            calc=lambda context, output: output.SetAtIndex(
-                0, _ratio_or_nan(self.turn_response(context))),
-            prerequisites_of_calc={self.xd_ticket()},
-        )
-        self.DeclareVectorOutputPort(
             name="telemetry",
             model_value=BasicVector(len(columns)),
             calc=self._calc_telemetry,
@@ -213,10 +194,6 @@ class PushPhaseAdapter(LeafSystem):
     def phase_state(self, context) -> PhaseState:
         """The push's state in ``context``."""
         return _unpack(context.get_discrete_state(self._state).get_value())
-
-    def turn_response(self, context) -> TurnResponse:
-        """The fit of the object's turn to the commanded turn so far."""
-        return unpack(context.get_discrete_state(self._response).get_value())
 
     def set_phase_state(self, context, state: PhaseState) -> None:
         """Put the push in ``context`` into ``state`` (to start it elsewhere than TRAVEL)."""
@@ -269,13 +246,6 @@ class PushPhaseAdapter(LeafSystem):
             object_homography=features.object_homography,
             pushing=self._push_speed(commands) >= STILL_PUSH_SPEED,
         )
-        along_face = (frame.pushing and state.phase == Phase.PUSH and servo.active
-                      and status.selection is not None and not status.selection.turn)
-        response = response_step(
-            self.turn_response(context), features.object_homography if features.valid else None,
-            servo.command.omega if along_face else 0.0, pushing=along_face,
-            period=self._phases.period)
-        discrete_state.get_mutable_vector(self._response).SetFromVector(pack(response))
         p = self._phases
         new = next_phase_state(
             state,
