@@ -1,6 +1,7 @@
 """Measure the Khepera pipeline's speed and memory and write BENCHMARKS.md.
 
     python tools/benchmark.py [--frames 40] [--out BENCHMARKS.md] [--suite200 [--keep DIR]]
+                               [--baseline DIR]
 
 Prints a table and writes it (with the machine it ran on) to ``--out``:
 
