@@ -2,7 +2,8 @@
 and latency compensation, on the planned runs.
 
     python tools/fault_table.py [--suite SUITE.yaml] [--first N] [--duration S] [--jobs 2]
-                                [--out DIR] [--rendered] [--only NAME ...] [--no-compare]
+                                [--out DIR] [--rendered] [--only NAME ...]
+                                [--no-compare | --only-compare]
 
 Every scenario of the suite (default: examples/suites/khepera_paper_like_20.yaml; ``--first
 N``: its first N, e.g. 40 of the random 200) is run once per fault setting below with the
@@ -10,9 +11,9 @@ scenario's controller (the ``auto`` planner by default) for ``--duration`` secon
 planned run takes several legs), in projected mode; the settings whose fault the filter and
 the compensation are for (the image's) are run again without them
 (``controller.feature_filter: false``, ``latency_compensation: false``; not with
-``--no-compare``). ``--rendered`` adds
-the image faults in rendered mode. Results go to ``DIR/<setting>_<on|off>/`` through the batch
-runner (an interrupted table resumes), and the table is printed as Markdown and written to
+``--no-compare``; ``--only-compare``: only those). ``--rendered`` adds the image faults in
+rendered mode. Results go to ``DIR/<setting>_<on|off>/`` through the batch runner (an
+interrupted table resumes), and the table is printed as Markdown and written to
 ``DIR/fault_table.md``, each row's successes also as a share of the no-fault row's.
 """
 
@@ -118,12 +119,13 @@ def table(suite_name: str, count: int, duration: float, rows) -> str:
         if setting.name == "none":
             reference[setting.mode] = {k: v[0] for k, v in runs.items()}
     for setting, runs in rows:
-        on, records = runs[True]
+        on, records = runs.get(True, (None, []))
         off = runs.get(False, (None, None))[0]
         ref = reference.get(setting.mode, {})
+        replans = "-" if on is None else f"{on['median_replans']:.0f}"
         lines.append(
             f"| {setting.name} | {setting.level} | {setting.mode} | {_cell(on)} | "
-            f"{_share(on, ref.get(True))} | {on['median_replans']:.0f} | {_stops(records)} | "
+            f"{_share(on, ref.get(True))} | {replans} | {_stops(records) if on else '-'} | "
             f"{_cell(off)} | {_share(off, ref.get(False))} |")
     return "\n".join(lines) + "\n"
 
@@ -140,6 +142,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="only these settings (by name, e.g. latency)")
     parser.add_argument("--no-compare", action="store_true",
                         help="skip the runs without the filter and compensation")
+    parser.add_argument("--only-compare", action="store_true",
+                        help="only the runs without the filter and compensation (their "
+                        "filtered twins measured already, e.g. into another --out)")
     args = parser.parse_args(argv)
     suite_name, scenarios = load_suite(args.suite)
     if args.first:
@@ -152,7 +157,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for setting in settings:
         runs = {}
-        for filtered in (True, False) if setting.compare and not args.no_compare else (True,):
+        variants = (True, False) if setting.compare and not args.no_compare else (True,)
+        if args.only_compare:
+            variants = (False,) if setting.compare else ()
+        for filtered in variants:
             label = f"{_slug(setting)}_{'on' if filtered else 'off'}"
             print(f"{setting.name} ({setting.level}, {setting.mode}), "
                   f"{'with' if filtered else 'without'} filter and compensation",
