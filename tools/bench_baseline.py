@@ -6,7 +6,7 @@
 issue's baseline is the code of the 2026-12-14 BENCHMARKS.md, commit 6a24786). The Fig. 12
 scenario runs in projected and kinematic mode (the paper's single leg), each run in a fresh
 process. The older and this checkout alternate for ``--rounds`` rounds, so a slow spell of a
-shared machine falls on both. A kinematic process runs the scenario ``KINEMATIC_RUNS`` times
+shared machine falls on both. A kinematic process runs the scenario ``RUN_REPEATS`` times
 and keeps the median. Each figure is the median over the rounds of simulated seconds per
 wall second, and the factor is this checkout's over the older one's: a ratio measured on one
 machine at one time, which holds between machines where the figures themselves do not.
@@ -27,11 +27,14 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The speed issue's factors over the baseline (on a machine slower than the one its
 #: BENCHMARKS.md names).
 TARGETS = {"projected": 2.2, "kinematic": 3.5}
-KINEMATIC_RUNS = 21
+#: Runs of the Fig. 12 scenario per mode, in one process: a kinematic run takes milliseconds,
+#: so its factor is the median of several (the first is also reported).
+RUN_REPEATS = {"rendered": 1, "projected": 1, "kinematic": 21}
 
-# Works with the older layout too (run_scenario in diagram.py, load_scenario in scenario.py).
-_CHILD = """
-import json, statistics, sys, time
+# The paper's single leg, each run's own wall time (scenario to result). Works with the older
+# layout too (run_scenario in diagram.py, load_scenario in scenario.py).
+_RUN_CHILD = """
+import json, resource, statistics, sys
 try:
     from pushviz_drake.run import run_scenario
     from pushviz_drake.scenario_io import load_scenario
@@ -39,22 +42,27 @@ except ImportError:
     from pushviz_drake.diagram import run_scenario
     from pushviz_drake.scenario import load_scenario
 s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]; s.controller.planner = "paper"
-walls, cpus = [], []
+walls = []
 for _ in range(int(sys.argv[3])):
-    t0, c0 = time.perf_counter(), time.process_time()
     r = run_scenario(s)
-    walls.append(time.perf_counter() - t0); cpus.append(time.process_time() - c0)
-print(json.dumps(dict(sim=float(r.metrics["sim_time_s"]), wall=statistics.median(walls),
-                      cpu=statistics.median(cpus), final=[float(x) for x in r.object_poses[-1]])))
+    walls.append(r.metrics["wall_time_s"])
+m = r.metrics
+print(json.dumps(dict(sim=m["sim_time_s"], wall=statistics.median(walls), first=walls[0],
+                      runs=len(walls), success=m["success"],
+                      peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                      final=[float(x) for x in r.object_poses[-1]])))
 """
 
 
-def _run(root: Path, mode: str) -> dict:
-    runs = KINEMATIC_RUNS if mode == "kinematic" else 1
+def fig12_runs(mode: str, root: Path = ROOT) -> dict:
+    """``RUN_REPEATS[mode]`` Fig. 12 runs of the checkout ``root`` in one fresh process:
+    simulated and median wall time (s), the first run's, success, peak RSS (MB), the final
+    object pose."""
     env = dict(os.environ, PYTHONPATH=str(root))
     out = subprocess.run(
-        [sys.executable, "-c", _CHILD, str(root / "examples" / "khepera_fig12.yaml"), mode,
-         str(runs)], cwd=root, env=env, check=True, capture_output=True, text=True).stdout
+        [sys.executable, "-c", _RUN_CHILD, str(root / "examples" / "khepera_fig12.yaml"), mode,
+         str(RUN_REPEATS[mode])], cwd=root, env=env, check=True, capture_output=True,
+        text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -67,7 +75,7 @@ def compare(baseline: Path, rounds: int = 3) -> list[dict]:
         for k in range(rounds):
             print(f"{mode}: round {k + 1} of {rounds}, baseline then this checkout ...",
                   file=sys.stderr)
-            pairs.append((_run(baseline, mode), _run(ROOT, mode)))
+            pairs.append((fig12_runs(mode, baseline), fig12_runs(mode)))
         old = statistics.median(a["sim"] / a["wall"] for a, _ in pairs)
         new = statistics.median(b["sim"] / b["wall"] for _, b in pairs)
         a, b = pairs[-1]

@@ -11,7 +11,7 @@ Prints a table and writes it (with the machine it ran on) to ``--out``:
   the Fig. 12 scene;
 - real-time factor (simulated / wall seconds) and peak resident memory of full Fig. 12 runs
   in rendered, projected and kinematic mode, each mode in a fresh process (kinematic: the
-  median of several runs, see ``RUN_REPEATS``);
+  median of several runs, see ``bench_baseline.RUN_REPEATS``);
 - batch throughput: scenarios per minute of ``pushviz bench`` in each mode with 1 and 2
   workers (the paper-like suite's first scenarios), and each worker's peak memory;
 - the scene alone: render time of a 1280 x 960 frame (the object moved every frame), and the
@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_baseline import baseline_lines, compare  # noqa: E402
+from bench_baseline import baseline_lines, compare, fig12_runs  # noqa: E402
 from bench_parts import in_child, previous_run, render_frames  # noqa: E402
 from bench_report import batch_lines, headline_lines, parts_lines  # noqa: E402
 from gauge import gauge, gauge_lines, mean_gauge  # noqa: E402
@@ -158,39 +158,13 @@ def frame_timings(width: int, height: int, count: int) -> dict:
     }
 
 
-_RUN_CHILD = """
-import json, resource, statistics, sys
-from pushviz_drake.run import run_scenario
-from pushviz_drake.scenario_io import load_scenario
-s = load_scenario(sys.argv[1]); s.mode = sys.argv[2]; s.controller.planner = "paper"
-walls = []
-for _ in range(int(sys.argv[3])):
-    r = run_scenario(s)
-    walls.append(r.metrics["wall_time_s"])
-m = r.metrics
-print(json.dumps(dict(sim=m["sim_time_s"], wall=statistics.median(walls), first=walls[0],
-                      runs=len(walls), success=m["success"],
-                      peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)))
-"""
-
-#: Runs of the Fig. 12 scenario per mode, in one process: a kinematic run takes tens of
-#: milliseconds, so its factor is the median of several (the first is also reported).
-RUN_REPEATS = {"rendered": 1, "projected": 1, "kinematic": 21}
-
-
 def run_timing(mode: str) -> dict:
     """Fig. 12 runs in a fresh process: simulated and (median) wall time, peak RSS. The
     rendered run is the one of ``bench_parts.rendered_child`` (also its render cost)."""
     if mode == "rendered":
         data = in_child("rendered")
         return dict(data, mode=mode, runs=1, first=data["wall"])
-    out = subprocess.run(
-        [sys.executable, "-c", _RUN_CHILD, str(SCENARIO), mode, str(RUN_REPEATS[mode])],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout
-    data = json.loads(out.strip().splitlines()[-1])
+    data = fig12_runs(mode)
     data["rtf"] = data["sim"] / data["wall"]
     data["mode"] = mode
     return data

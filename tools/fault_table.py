@@ -125,7 +125,7 @@ def table(suite_name: str, count: int, duration: float, rows) -> str:
         replans = "-" if on is None else f"{on['median_replans']:.0f}"
         lines.append(
             f"| {setting.name} | {setting.level} | {setting.mode} | {_cell(on)} | "
-            f"{_share(on, ref.get(True))} | {replans} | {_stops(records) if on else '-'} | "
+            f"{_share(on, ref.get(True))} | {replans} | {_stops(records)} | "
             f"{_cell(off)} | {_share(off, ref.get(False))} |")
     return "\n".join(lines) + "\n"
 
@@ -140,11 +140,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rendered", action="store_true", help="add the rendered image faults")
     parser.add_argument("--only", nargs="+", default=None, metavar="NAME",
                         help="only these settings (by name, e.g. latency)")
-    parser.add_argument("--no-compare", action="store_true",
-                        help="skip the runs without the filter and compensation")
-    parser.add_argument("--only-compare", action="store_true",
-                        help="only the runs without the filter and compensation (their "
-                        "filtered twins measured already, e.g. into another --out)")
+    compare = parser.add_mutually_exclusive_group()
+    compare.add_argument("--no-compare", action="store_true",
+                         help="skip the runs without the filter and compensation")
+    compare.add_argument("--only-compare", action="store_true",
+                         help="only the runs without the filter and compensation (their "
+                         "filtered twins measured already, e.g. into another --out)")
     args = parser.parse_args(argv)
     suite_name, scenarios = load_suite(args.suite)
     if args.first:
