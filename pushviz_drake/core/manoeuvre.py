@@ -104,9 +104,12 @@ class PlannerContext:
     paper_path: Callable | None = None
     #: Radius (m) of the pushers' round contact part (for the turn's pushing points).
     pusher_radius: float = 0.0
+    #: ``pushers_of(y)``: where the pushers stand pushing the face with inward normal ``y``
+    #: (:attr:`~pushviz_drake.core.planning.PushAxis.pushers`); None: anywhere along it.
+    pushers_of: Callable | None = None
 
     def axes(self) -> tuple[PushAxis, ...]:
-        return push_axes(self.footprint, self.radius_of)
+        return push_axes(self.footprint, self.radius_of, self.pushers_of)
 
 
 def make_plan(context: PlannerContext, H_now: np.ndarray, H_target: np.ndarray,

@@ -16,10 +16,10 @@ each stretch between cusps is one *leg* driven by the paper's law (24)-(25). An 
 an opposite face for an axis (a triangle) is a Dubins car along it: forwards only.
 
 Every pose must keep the footprint inside the workspace; along a path, by the direction of
-motion, also the strip ``room`` deep behind the pushed face (the pushers), and at the start and
-at each cusp the footprint grown by ``room`` all round (the pushers go round it). A start or a
-target nearer the edge than that is allowed as far as it already intrudes, never further
-(:class:`_Checker`).
+motion, also the strip ``room`` deep behind the pushed face where the pushers stand (their
+pushing points' span, :func:`pusher_strip`), and at the start and at each cusp the footprint
+grown by ``room`` all round (the pushers go round it). A start or a target nearer the edge
+than that is allowed as far as it already intrudes, never further (:class:`_Checker`).
 """
 
 from __future__ import annotations
@@ -54,11 +54,21 @@ class NoPlanError(ValueError):
 class PushAxis:
     """A body axis to push along: ``y`` (unit, object frame) and the smallest turning radius
     (m) of the object's centre G the pushes give along it; ``reversible`` when an opposite
-    face can push it back."""
+    face can push it back. ``pushers``: where the pushers stand while pushing (object frame,
+    :func:`pusher_strip`), points (K, 2) for the face moving the object along +y and, when
+    reversible, for the one moving it along -y; empty: the whole face, ``room`` deep."""
 
     y: np.ndarray
     radius: float
     reversible: bool
+    pushers: tuple = ()
+
+    def behind(self, sign: int, footprint: np.ndarray, room: float) -> np.ndarray:
+        """Points (K, 2, object frame) the pushers need while the object moves along
+        ``sign`` times y: their strip, or the footprint moved back ``room``."""
+        if self.pushers:
+            return np.asarray(self.pushers[0 if sign > 0 else 1], dtype=float)
+        return np.asarray(footprint, dtype=float) - sign * room * self.y
 
     @property
     def angle(self) -> float:
@@ -189,10 +199,26 @@ def plane_polygon(H_plan: np.ndarray, polygon_px: np.ndarray) -> np.ndarray:
     return points if signed_area(points) > 0 else points[::-1].copy()
 
 
-def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
+def pusher_strip(points, y: np.ndarray, radius: float, room: float) -> np.ndarray:
+    """Points (8, 2) bounding where two round pushers of ``radius`` stand while pushing at
+    ``points`` (P_L, P_R on the face whose inward normal is ``y``): the face between their
+    outer edges and that span ``room`` back from it (their centres and a clearance)."""
+    y = np.asarray(y, dtype=float)
+    x = np.array([y[1], -y[0]])
+    out = []
+    for p in points:
+        for side in (-radius, radius):
+            edge = np.asarray(p, dtype=float) + side * x
+            out += [edge, edge - room * y]
+    return np.array(out)
+
+
+def push_axes(footprint: np.ndarray, radius_of, pushers_of=None) -> tuple[PushAxis, ...]:
     """One axis per face normal (a box: four faces, two axes), each with an opposite face or
-    none; ``radius_of(y)`` gives the turning radius (m) of G pushing along ``y``. Opposite
-    faces share one axis (the one met first), ordered by radius, smallest first."""
+    none; ``radius_of(y)`` gives the turning radius (m) of G pushing along ``y`` and
+    ``pushers_of(y)``, when given, where the pushers of the face with inward normal ``y``
+    stand (:attr:`PushAxis.pushers`). Opposite faces share one axis (the one met first),
+    ordered by radius, smallest first."""
     normals = face_normals(np.asarray(footprint, dtype=float))
     axes, used = [], set()
     for i, y in enumerate(normals):
@@ -205,7 +231,11 @@ def push_axes(footprint: np.ndarray, radius_of) -> tuple[PushAxis, ...]:
         radius = float(radius_of(y))
         if opposite:
             radius = max(radius, float(radius_of(normals[opposite[0]])))
-        axes.append(PushAxis(y=y.copy(), radius=radius, reversible=bool(opposite)))
+        faces = [y] + [normals[j] for j in opposite[:1]]
+        pushers = () if pushers_of is None else tuple(np.asarray(pushers_of(n), dtype=float)
+                                                      for n in faces)
+        axes.append(PushAxis(y=y.copy(), radius=radius, reversible=bool(opposite),
+                             pushers=pushers))
     return tuple(sorted(axes, key=lambda a: a.radius))
 
 
@@ -227,8 +257,9 @@ def outside_by(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np
 class _Checker:
     """Where the object and its pushers fit. Every pose: the footprint inside the workspace.
     Along a path, by the direction of motion: also the strip ``room`` deep behind the pushed
-    face (where the pushers are), and at the start and at every cusp (where the pushers go
-    round the object to the other face) the footprint grown by ``room`` all round. The object
+    face where the pushers are (:meth:`PushAxis.behind`), and at the start and at every cusp
+    (where the pushers go round the object to the other face) the footprint grown by ``room``
+    all round. The object
     and the room all round may intrude as far as the start or the target already do
     (``*_slack``); the strip behind a pushed face only as far as the object itself does: a
     face whose pushers would stand beyond the edge is not pushed."""
@@ -261,7 +292,7 @@ class _Checker:
         for sign in (1, -1):
             at = np.flatnonzero(signs == sign)
             if len(at):
-                behind = np.vstack([self.bare, self.bare - sign * self.room * axis.y])
+                behind = np.vstack([self.bare, axis.behind(sign, self.bare, self.room)])
                 if np.max(outside_by(behind, poses[at], self.region)) - self.bare_slack > 1e-9:
                     return False
         turns = np.concatenate([[0], np.flatnonzero(np.diff(signs) != 0) + 1])

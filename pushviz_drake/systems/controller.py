@@ -20,8 +20,9 @@ from pushviz_drake.core.image_state import lyapunov_value
 from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.manoeuvre import Manoeuvre, PlannerContext, auto_step, stall_value
 from pushviz_drake.core.plan_follow import FollowSettings
-from pushviz_drake.core.planning import PlanSettings, rigid_pose
+from pushviz_drake.core.planning import PlanSettings, pusher_strip, rigid_pose
 from pushviz_drake.core.polygon import ContourError, clip_convex, convex_polygon
+from pushviz_drake.core.push_points import pushing_points
 from pushviz_drake.core.selection import (
     Selection,
     ServoGeometry,
@@ -162,12 +163,20 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
                               directions=params.directions, pusher_radius=params.pusher_radius)
         return max(params.turn_radius_factor * r, MIN_PLAN_RADIUS)
 
+    room = params.pusher_radius + params.plan_clearance
+
+    def pushers_of(y):
+        push = pushing_points(footprint, np.zeros(2), y, mu=params.mu,
+                              delta_gamma=params.delta_gamma)
+        return pusher_strip((push.P_L, push.P_R), y, params.pusher_radius, room)
+
     turns = not sideways and params.turn_in_place
     body = turn_body(footprint, pusher_radius=params.pusher_radius) if turns else np.zeros((0, 2))
     return PlannerContext(
         footprint=footprint, workspace_px=region, radius_of=radius_of,
+        pushers_of=pushers_of,
         plan_settings=PlanSettings(
-            room=params.pusher_radius + params.plan_clearance,
+            room=room,
             turn_room=turn_room_radius(footprint, pusher_radius=params.pusher_radius)
             if turns else 0.0,
             turn_body=tuple((float(x), float(y)) for x, y in body)),
