@@ -17,6 +17,7 @@ from pushviz_drake.core.planning import (
     plan_manoeuvre,
     plane_polygon,
     push_axes,
+    pusher_strip,
     rigid_pose,
 )
 from pushviz_drake.core.unicycle import pose_matrix
@@ -144,6 +145,36 @@ def test_the_last_leg_ends_in_a_straight_push_onto_the_target():
     # Along the axis's +y turned by the target's yaw: G moves that way onto the target.
     y = np.array([-math.sin(0.5), math.cos(0.5)]) * np.sign(AXES[0].y[1])
     assert np.allclose((approach[-1, :2] - approach[0, :2]) / 0.3, y)
+
+
+#: Pushing points on the long faces (x = -+0.25 m, the face at y = -+0.2 m), pushers of
+#: 0.065 m radius: where they stand.
+POINTS = {1: ((-0.25, -0.2), (0.25, -0.2)), -1: ((0.25, 0.2), (-0.25, 0.2))}
+PUSHER_RADIUS = 0.065
+
+
+def test_the_pushers_strip_spans_their_discs_and_the_room_behind_the_face():
+    strip = pusher_strip(POINTS[1], np.array([0.0, 1.0]), PUSHER_RADIUS, SETTINGS.room)
+    assert strip[:, 0].min() == pytest.approx(-0.315) and strip[:, 0].max() == pytest.approx(0.315)
+    assert strip[:, 1].max() == pytest.approx(-0.2)  # the face itself
+    assert strip[:, 1].min() == pytest.approx(-0.2 - SETTINGS.room)
+
+
+def test_a_corner_near_the_edge_leaves_the_face_beside_it_pushable():
+    # The box turned 20 deg, its (0.4, -0.2) corner 2 cm inside the table's right edge: the
+    # whole long face's strip would cross the edge, the pushers' own span stays 6 cm in.
+    yaw = math.radians(20.0)
+    corner = np.array([0.4 * math.cos(yaw) + 0.2 * math.sin(yaw),
+                       0.4 * math.sin(yaw) - 0.2 * math.cos(yaw)])
+    start = (1.0 - 0.02 - corner[0], 0.0, yaw)
+    workspace = _in_frame_of(start, (0.0, 0.0, 0.0), TABLE)[1]
+    staged = push_axes(BOX, _radius, lambda n: pusher_strip(
+        POINTS[1 if n[1] > 0 else -1], n, PUSHER_RADIUS, SETTINGS.room))
+    # 0.3 m along the box's +y, pushed on its -y face (the one with the corner).
+    push = np.column_stack([np.zeros(30), np.linspace(0.0, 0.3, 30), np.zeros(30)])
+    checker = make_checker(BOX, workspace, SETTINGS.room, np.zeros(3), push[-1])
+    assert not checker.path_valid(push, AXES[0])  # the whole face's strip: beyond the edge
+    assert checker.path_valid(push, staged[0])
 
 
 def test_a_target_off_the_table_has_no_plan():
