@@ -26,7 +26,7 @@ import numpy as np
 from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.end_game import end_game_legs
 from pushviz_drake.core.homography import apply_homography, map_direction
-from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step, nearest_on_leg
+from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import (
     Leg,
     NoPlanError,
@@ -322,33 +322,17 @@ def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     planned (a turn in place: and its room fits where the object is). Replanning from a pose
     a little off instead makes a new shortest path, which may begin with a switch back the
     way it came (Reeds-Shepp paths jump between shapes): one leg after another of a few
-    centimetres, each a face switch, and no progress.
-
-    The last leg (the straight push onto the target) is held to what the law can take out
-    over it: G at most ``final_offset`` off its path. An object beside that path (a turn in
-    place just before it moved G, or the leg before ended wide) would be pushed onto the
-    target from abeam, and the law stalls there; a new plan from the object's pose starts
-    the last leg where it should."""
+    centimetres, each a face switch, and no progress."""
     settings = context.follow_settings
     pose = rigid_pose(m.H_plan, H)
     start = m.leg.poses[0]
     near = (math.hypot(*(pose[:2] - start[:2])) < 0.5 * settings.drift_distance
             and abs(float(wrap_angle(pose[2] - start[2]))) < 0.5 * settings.drift_angle)
-    if near and m.final and not m.leg.turn:
-        _, off, _ = nearest_on_leg(m.leg, pose, 0.0, settings.heading_weight)
-        return off <= final_offset(m.leg.length, m.plan.axes[m.leg.axis].radius)
     if near and m.leg.turn:
         return turn_fits(pose, float(m.leg.goal[2]), context.footprint,
                          plane_polygon(m.H_plan, context.workspace_px),
                          context.plan_settings)
     return bool(near)
-
-
-def final_offset(length: float, radius: float) -> float:
-    """How far (m) beside a straight push of ``length`` the object may start and still be
-    brought onto its line at its end, turning at no less than ``radius``: the sideways shift
-    of an S of two arcs of that radius over that length, ``length**2 / (4 radius)``."""
-    return length * length / (4.0 * radius)
 
 
 def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> AutoStep:

@@ -147,20 +147,3 @@ def test_the_next_leg_is_driven_as_planned_only_from_near_its_start():
     narrow = dataclasses.replace(context, workspace_px=np.array(
         [[-1.0, 0.6], [1.0, 0.6], [1.0, 1.4], [-1.0, 1.4]]))  # 0.8 m wide: no disc
     assert not on_next_leg(m, near, narrow)
-
-
-def test_the_last_leg_starts_only_from_where_the_law_can_bring_the_object_onto_it():
-    # A turn, then the final 0.3 m push along +y of an axis turning at 1.2 m at the tightest:
-    # an S of two such arcs shifts the object 0.3**2 / 4.8 = 1.9 cm sideways over it.
-    stiff = PushAxis(y=np.array([0.0, 1.0]), radius=1.2, reversible=True)
-    final = Leg.along(0, True, np.column_stack([np.zeros(31), np.linspace(0.0, 0.3, 31),
-                                                np.zeros(31)]))
-    plan = Plan(legs=(Leg.turning(np.zeros(3), math.pi / 2), final), axes=(stiff,),
-                goal=final.goal, direct=False, planning_time=0.0)
-    m = Manoeuvre(plan=plan, H_plan=np.eye(3), progress=Progress(1, 0.0))
-    box = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
-    table = np.array([[-1.5, -1.5], [1.5, -1.5], [1.5, 1.5], [-1.5, 1.5]])
-    context = PlannerContext(footprint=box, workspace_px=table, radius_of=lambda y: 1.2,
-                             plan_settings=PlanSettings(room=0.115), follow_settings=SETTINGS)
-    assert on_next_leg(m, pose_matrix((0.015, 0.0, 0.0)), context)
-    assert not on_next_leg(m, pose_matrix((0.05, 0.0, 0.0)), context)  # beside it: replan
