@@ -14,6 +14,7 @@ selected pushing points.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import heapq
 import math
@@ -87,6 +88,29 @@ def approach_targets(
     )
 
 
+def standoff_within(targets: ApproachTargets, region: np.ndarray, shortest: float,
+                    margin: float = 0.0) -> ApproachTargets:
+    """``targets`` with the standoff moved towards the contact, no nearer than ``shortest``
+    (m) behind it, as far as it takes to bring it ``margin`` (m) inside the convex CCW
+    ``region`` (the workspace in the object frame): beside the table's or the image's edge a
+    pusher lines up closer to the object instead of leaving the view. Unchanged when already
+    inside."""
+    region = np.asarray(region, dtype=float)
+    edges = np.roll(region, -1, axis=0) - region
+    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    full = float(np.linalg.norm(targets.contact - targets.standoff))
+    # Inside edge i at distance s behind the contact: depth_i + s * leave_i <= 0.
+    depth = np.einsum("ij,ij->i", outward, targets.contact - region) + float(margin)
+    leave = -outward @ targets.direction
+    with np.errstate(divide="ignore"):
+        limits = np.where(leave > 1e-12, -depth / np.where(leave > 1e-12, leave, 1.0), np.inf)
+    s = max(float(shortest), min(full, float(np.min(limits))))
+    if s >= full:
+        return targets
+    return dataclasses.replace(targets, standoff=targets.contact - s * targets.direction)
+
+
 #: How far (m) outside the obstacle the planner's corner waypoints lie.
 WAYPOINT_MARGIN = 0.02
 #: How far (m) beyond the planner's waypoints a pusher beside the obstacle first steps out.
@@ -139,6 +163,8 @@ def plan_path_around(
     obstacle: np.ndarray,
     *,
     waypoint_margin: float = WAYPOINT_MARGIN,
+    region: np.ndarray | None = None,
+    margin: float = 0.0,
 ) -> list[np.ndarray]:
     """Shortest waypoint list from ``start`` to ``goal`` that keeps out of a convex obstacle.
 
@@ -149,24 +175,47 @@ def plan_path_around(
     (:func:`step_out_point`): from right beside the obstacle the way to the next corner runs
     almost along its boundary, and a pusher following it with any heading error would touch
     the object. A ``start`` inside the obstacle (a pusher already touching the object) that
-    cannot step out leaves the obstacle through its nearest vertex.
+    cannot step out leaves the obstacle through its nearest vertex. ``region``, ``margin``:
+    the workspace the way round keeps to where it can (:func:`_path_via_corners`).
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     step = step_out_point(start, goal, obstacle, waypoint_margin=waypoint_margin)
     if step is not None:
-        return [step, *plan_path_around(step, goal, obstacle, waypoint_margin=waypoint_margin)]
-    return _path_via_corners(start, goal, obstacle, waypoint_margin=waypoint_margin)
+        return [step, *plan_path_around(step, goal, obstacle, waypoint_margin=waypoint_margin,
+                                        region=region, margin=margin)]
+    return _path_via_corners(start, goal, obstacle, waypoint_margin=waypoint_margin,
+                             region=region, margin=margin)
 
 
 def _path_via_corners(
-    start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float
+    start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray, *, waypoint_margin: float,
+    region: np.ndarray | None = None, margin: float = 0.0,
 ) -> list[np.ndarray]:
-    """:func:`plan_path_around` without the step out: Dijkstra over the visibility graph."""
+    """:func:`plan_path_around` without the step out: Dijkstra over the visibility graph.
+    With ``region`` (convex CCW, the workspace in the same frame) the corners less than
+    ``margin`` inside it are left out, while a way round without them exists (the pushers
+    go round the side of the object that keeps them in view)."""
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     obstacle = np.ascontiguousarray(obstacle, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
+    if region is not None:
+        region = np.asarray(region, dtype=float)
+        inside = np.array([point_in_polygon(c, region) and edge_distances(region, c).min()
+                           >= margin for c in corners])
+        if not np.all(inside):
+            path = _dijkstra(start, goal, obstacle, corners, waypoint_margin, inside)
+            if path is not None:
+                return path
+    path = _dijkstra(start, goal, obstacle, corners, waypoint_margin,
+                     np.ones(len(corners), dtype=bool))
+    return [goal] if path is None else path
+
+
+def _dijkstra(start, goal, obstacle, corners, waypoint_margin, allowed):
+    """The shortest waypoints after ``start`` to ``goal`` over the corners ``allowed``
+    (bool per corner) that see each other past the obstacle; None without a way."""
     nodes = [start, goal, *corners]
     corner_sight, corner_lengths = _corner_graph(
         obstacle.tobytes(), obstacle.shape, float(waypoint_margin)
@@ -196,7 +245,7 @@ def _path_via_corners(
         if i == 1:
             break
         for j in range(count):
-            if j == i:
+            if j == i or (j >= 2 and not allowed[j - 2]):
                 continue
             if not (visible(i, j) or (i == 0 and start_inside and j >= 2)):
                 continue
@@ -206,7 +255,7 @@ def _path_via_corners(
                 prev[j] = i
                 heapq.heappush(heap, (nd, j))
     if not np.isfinite(dist[1]):
-        return [goal]
+        return None
     path = []
     k = 1
     while k != 0:
@@ -265,24 +314,29 @@ def turn_to(heading: np.ndarray, direction: np.ndarray, *, k_heading: float = 3.
     return float(k_heading * signed_angle(heading, direction))
 
 
-def path_length(start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray) -> float:
+def path_length(start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray,
+                region: np.ndarray | None = None, margin: float = 0.0) -> float:
     """Length of :func:`plan_path_around` from ``start`` to ``goal`` around ``obstacle``."""
-    points = [np.asarray(start, dtype=float), *plan_path_around(start, goal, obstacle)]
+    points = [np.asarray(start, dtype=float),
+              *plan_path_around(start, goal, obstacle, region=region, margin=margin)]
     return float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
 
 
 def assign_pushers(
-    positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray], obstacle: np.ndarray
+    positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray], obstacle: np.ndarray,
+    region: np.ndarray | None = None, margin: float = 0.0,
 ) -> tuple[int, int]:
     """Which pusher goes to which target: (index for target 0, index for target 1).
 
     The pairing whose longer path around ``obstacle`` is shorter (ties: the shorter total).
     Minimising the longer path, rather than the total, keeps a pusher from being sent past
     the other along the same side of the object: the one in front takes the far target.
-    Positions, targets and obstacle in one frame.
+    Positions, targets, obstacle (and the workspace ``region`` the paths keep ``margin``
+    inside where they can) in one frame.
     """
     p = np.asarray(positions, dtype=float)
-    d = [[path_length(p[i], targets[j], obstacle) for j in (0, 1)] for i in (0, 1)]
+    d = [[path_length(p[i], targets[j], obstacle, region, margin) for j in (0, 1)]
+         for i in (0, 1)]
     keep = (max(d[0][0], d[1][1]), d[0][0] + d[1][1])
     swap = (max(d[1][0], d[0][1]), d[1][0] + d[0][1])
     return (0, 1) if keep <= swap else (1, 0)
@@ -303,6 +357,8 @@ def approach_command(
     obstacle: np.ndarray,
     max_speed: float,
     stepping_out: bool = False,
+    region: np.ndarray | None = None,
+    margin: float = 0.0,
 ) -> tuple[float, float, bool, bool]:
     """(v, omega, arrived, stepping_out) of one pusher in an approach phase, all in the object
     frame.
@@ -315,7 +371,9 @@ def approach_command(
     contact position itself is not a goal).
     The returned ``stepping_out`` says that TRAVEL sent the pusher out from beside the object
     (:func:`step_out_point`); the caller passes it back next frame, which keeps the pusher
-    stepping out until it has left the waypoint polygon.
+    stepping out until it has left the waypoint polygon. ``region``, ``margin``: the
+    workspace (object frame) the way round keeps ``margin`` inside where it can
+    (:func:`_path_via_corners`).
     """
     position = np.asarray(position, dtype=float)
     if phase == Phase.TRAVEL:
@@ -331,7 +389,8 @@ def approach_command(
         step = step_out_point(position, targets.standoff, obstacle, stepping_out=stepping_out)
         if step is None:
             waypoint = _path_via_corners(
-                position, targets.standoff, obstacle, waypoint_margin=WAYPOINT_MARGIN
+                position, targets.standoff, obstacle, waypoint_margin=WAYPOINT_MARGIN,
+                region=region, margin=margin,
             )[0]
         else:
             waypoint = step

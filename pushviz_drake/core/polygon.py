@@ -271,3 +271,21 @@ def clip_convex(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
                 kept.append(p + (q - p) * (sp / (sp - sq)))
         out = np.array(kept).reshape(-1, 2)
     return out
+
+
+def image_workspace(image_size, margin_px: float, given_px=()) -> np.ndarray:
+    """The region of the image the object and the pushers' markers stay in, CCW in the image
+    frame (x = u, y = -v): the image frame less ``margin_px``, clipped to ``given_px`` (a
+    convex pixel polygon, e.g. the table top's corners) when one is given. Raises ValueError
+    when the polygon does not overlap the image."""
+    w, h = image_size
+    m = float(margin_px)
+    frame = np.array([[m, -(h - m)], [w - m, -(h - m)], [w - m, -m], [m, -m]], dtype=float)
+    region = convex_polygon(frame)
+    if len(given_px):
+        given = np.asarray(given_px, dtype=float)
+        region = clip_convex(convex_polygon(np.column_stack([given[:, 0], -given[:, 1]])),
+                             region)
+        if len(region) < 3:
+            raise ValueError("controller.workspace_px: the polygon does not overlap the image")
+    return region

@@ -208,21 +208,25 @@ def assign_role(
     positions: Sequence[np.ndarray | None],
     targets: tuple[ApproachTargets, ApproachTargets],
     obstacle: np.ndarray,
+    region: np.ndarray | None = None,
+    margin: float = 0.0,
 ) -> int | None:
     """The pusher that takes P_L: the pairing of pushers (at ``positions``, None for one that
     is not seen) with the standoffs of ``targets`` (of P_L, P_R) whose longer path around
-    ``obstacle`` is shorter (:func:`assign_pushers`). None while a pusher is not seen: its
-    position is not known, and the role is kept for the rest of the approach."""
+    ``obstacle`` (kept ``margin`` inside the workspace ``region`` where it can) is shorter
+    (:func:`assign_pushers`). None while a pusher is not seen: its position is not known,
+    and the role is kept for the rest of the approach."""
     if any(position is None for position in positions):
         return None
-    return provisional_role(np.array(positions), targets, obstacle)
+    return provisional_role(np.array(positions), targets, obstacle, region, margin)
 
 
 def provisional_role(
-    positions: np.ndarray, targets: tuple[ApproachTargets, ApproachTargets], obstacle: np.ndarray
+    positions: np.ndarray, targets: tuple[ApproachTargets, ApproachTargets], obstacle: np.ndarray,
+    region: np.ndarray | None = None, margin: float = 0.0,
 ) -> int:
     """The pairing of :func:`assign_role` from ``positions`` as they are read, for one frame's
     commands while the role is still open (a pusher not seen is not driven then, so where it
     is read to be only decides which point the other heads for meanwhile)."""
     standoffs = (targets[0].standoff, targets[1].standoff)
-    return assign_pushers(positions, standoffs, obstacle)[0]
+    return assign_pushers(positions, standoffs, obstacle, region, margin)[0]

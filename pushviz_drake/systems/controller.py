@@ -14,14 +14,13 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pushviz_drake.core.angles import pixel_to_image
 from pushviz_drake.core.control_law import Gains, ObjectCommand, servo_command
 from pushviz_drake.core.image_state import lyapunov_value
 from pushviz_drake.core.kinematic_loop import simulate_kinematic
 from pushviz_drake.core.manoeuvre import Manoeuvre, PlannerContext, auto_step, stall_value
 from pushviz_drake.core.plan_follow import FollowSettings
 from pushviz_drake.core.planning import PlanSettings, pusher_strip, rigid_pose
-from pushviz_drake.core.polygon import ContourError, clip_convex, convex_polygon
+from pushviz_drake.core.polygon import ContourError, image_workspace
 from pushviz_drake.core.push_points import pushing_points
 from pushviz_drake.core.selection import (
     Selection,
@@ -146,15 +145,8 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
     room the pushers need (their centres stay in the workspace: their radius plus
     ``plan_clearance`` beside the object) and, for pushers that only
     push forwards and ``turn_in_place``, the disc a turn in place sweeps."""
-    w, h = params.image_size
-    m = params.workspace_margin_px
-    frame = np.array([[m, h - m], [w - m, h - m], [w - m, m], [m, m]], dtype=float)  # pixels
-    region = convex_polygon(pixel_to_image(frame))  # CCW in the image frame (y up)
-    if params.workspace_px:
-        given = convex_polygon(pixel_to_image(np.array(params.workspace_px, dtype=float)))
-        region = clip_convex(given, region)
-        if len(region) < 3:
-            raise ValueError("controller.workspace_px: the polygon does not overlap the image")
+    region = image_workspace(params.image_size, params.workspace_margin_px,
+                             params.workspace_px)
     footprint = np.asarray(footprint, dtype=float)
     sideways = params.directions == "face_normal_centre"
 

@@ -14,6 +14,7 @@ from pushviz_drake.core.approach import (
     retreat_command,
 )
 from pushviz_drake.core.homography import apply_homography, invert_homography, unmap_direction
+from pushviz_drake.core.polygon import image_workspace
 from pushviz_drake.core.push_phases import provisional_role, targets_by_pusher
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
 from pushviz_drake.core.turning import turn_pusher_command
@@ -72,6 +73,10 @@ class KheperaAdapterParams:
     approach_speed: float
     #: How far (m) beyond its contact position along y a pushing robot steers at.
     aim_ahead: float
+    #: The workspace (CCW, image frame: x = u, y = -v) the robots' standoffs are kept in,
+    #: the whole robot and so its marker (:func:`~pushviz_drake.core.approach.standoff_within`);
+    #: empty: anywhere.
+    workspace: tuple = ()
 
     @classmethod
     def from_scenario(cls, scenario) -> KheperaAdapterParams:
@@ -87,6 +92,9 @@ class KheperaAdapterParams:
             max_speed=float(k.max_speed),
             approach_speed=float(k.approach_speed),
             aim_ahead=float(k.aim_ahead),
+            workspace=tuple(map(tuple, image_workspace(
+                (scenario.camera.width, scenario.camera.height), k.workspace_margin_px,
+                k.workspace_px))),
         )
 
 
@@ -159,7 +167,8 @@ class KheperaPusherAdapter(PushPhaseAdapter):
 
     def __init__(self, *, params: KheperaAdapterParams, footprint: np.ndarray):
         super().__init__(
-            params.phases, radius=params.radius, footprint=footprint, clearance=KHEPERA_CLEARANCE
+            params.phases, radius=params.radius, footprint=footprint, clearance=KHEPERA_CLEARANCE,
+            workspace=params.workspace,
         )
         self._params = params
         # Per pusher, 1 while TRAVEL is stepping it out from beside the object (the
@@ -190,9 +199,12 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         if phase == Phase.RETREAT:
             return self._retreat(features)
         p = self._params
-        targets = self._targets(selection)
+        H = features.object_homography
+        H_inv = invert_homography(H)
+        targets, region = self._approach(H_inv, selection)
         if role is None:
-            role = provisional_role(np.array(self._positions(features)), targets, self._obstacle)
+            role = provisional_role(np.array(self._positions(features)), targets, self._obstacle,
+                                    region, p.radius)
         if phase == Phase.PUSH:
             if selection.turn:
                 return self._turn(features, context, selection, role)
@@ -201,8 +213,6 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         stepping = [False, False]
         latched = self.stepping_out(context)
         positions, headings, remaining = np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2)
-        H = features.object_homography
-        H_inv = invert_homography(H)
         for robot, target in enumerate(targets_by_pusher(targets, role)):
             pusher = features.pushers[robot]
             if not pusher.valid:
@@ -222,6 +232,8 @@ class KheperaPusherAdapter(PushPhaseAdapter):
                 obstacle=self._obstacle,
                 max_speed=p.approach_speed,
                 stepping_out=latched[robot],
+                region=region,
+                margin=p.radius,
             )
         if phase == Phase.TRAVEL and all(pusher.valid for pusher in features.pushers):
             for robot, stop in enumerate(

@@ -17,9 +17,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pushviz_drake.core.approach import STOP_REASONS, Phase
+from pushviz_drake.core.approach import STOP_REASONS, WAYPOINT_MARGIN, Phase, standoff_within
 from pushviz_drake.core.homography import apply_homography, invert_homography
-from pushviz_drake.core.polygon import inflate_polygon
+from pushviz_drake.core.polygon import inflate_polygon, signed_area
 from pushviz_drake.core.push_phases import (
     Frame,
     PhaseState,
@@ -135,12 +135,17 @@ class PushPhaseAdapter(LeafSystem):
     speed, m/s: whether they push, for the cannot-move test)."""
 
     def __init__(
-        self, phases: PushPhaseParams, *, radius: float, footprint: np.ndarray, clearance: float
+        self, phases: PushPhaseParams, *, radius: float, footprint: np.ndarray, clearance: float,
+        workspace=(),
     ):
         super().__init__()
         self._phases = phases
         self._radius = radius
         self._obstacle = inflate_polygon(np.asarray(footprint, float), radius + clearance)
+        self._workspace = np.asarray(workspace, dtype=float) if len(workspace) else None
+        # The nearest behind its contact a pusher lines up where the workspace's edge leaves
+        # no more room: 1 cm outside the approach's waypoints round the obstacle.
+        self._shortest_standoff = clearance + WAYPOINT_MARGIN + 0.01
         arm = float(np.max(np.hypot(*np.asarray(footprint, float).T)))
         self._still_test = None if phases.cannot_move_time <= 0.0 else StillTest(
             duration=phases.cannot_move_time, distance=phases.still_distance, arm=arm,
@@ -212,13 +217,28 @@ class PushPhaseAdapter(LeafSystem):
         """Approach targets of (P_L, P_R) for these pushers."""
         return point_targets(selection, radius=self._radius, standoff=self._phases.standoff)
 
+    def _approach(self, H_inv: np.ndarray, selection):
+        """The approach targets of (P_L, P_R) and the workspace in the object frame (None
+        without one): each standoff brought inside it, the whole pusher
+        (:func:`~pushviz_drake.core.approach.standoff_within`), so that beside the image's
+        edge the pushers line up closer to the object instead of leaving the view."""
+        targets = self._targets(selection)
+        if self._workspace is None:
+            return targets, None
+        region = apply_homography(H_inv, self._workspace)
+        if signed_area(region) < 0.0:
+            region = region[::-1].copy()
+        return tuple(standoff_within(t, region, self._shortest_standoff, margin=self._radius)
+                     for t in targets), region
+
     def _assign_role(self, features: ImageFeatures, selection) -> int | None:
         H_inv = invert_homography(features.object_homography)
         seen = [
             apply_homography(H_inv, pusher.position) if pusher.valid else None
             for pusher in features.pushers
         ]
-        return assign_role(seen, self._targets(selection), self._obstacle)
+        targets, region = self._approach(H_inv, selection)
+        return assign_role(seen, targets, self._obstacle, region, self._radius)
 
     def _update(self, context, discrete_state):
         """Lost-sight halt, phase advance, stall detection and re-selection, and the roles

@@ -11,6 +11,7 @@ from pushviz_drake.core.approach import (
     ESCAPE_CONE,
     WAYPOINT_TOLERANCE,
     Phase,
+    _path_via_corners,
     approach_command,
     approach_targets,
     assign_pushers,
@@ -18,6 +19,7 @@ from pushviz_drake.core.approach import (
     path_length,
     plan_path_around,
     retreat_command,
+    standoff_within,
     step_out_point,
 )
 from pushviz_drake.core.polygon import (
@@ -174,3 +176,40 @@ def test_a_pusher_sent_out_keeps_stepping_out_until_it_has_left_the_waypoint_pol
     start = corner + np.array([0.008, WAYPOINT_TOLERANCE - 0.0002])
     assert step_out_point(start, goal, OBSTACLE) is None
     assert step_out_point(start, goal, OBSTACLE, stepping_out=True)[1] < corners[:, 1].min()
+
+
+def test_a_standoff_beyond_the_workspace_edge_comes_in_no_nearer_than_the_shortest():
+    # Pushing the face y = -0.2 of a box along +y: the contact 0.065 m out, the standoff
+    # 0.12 m behind that, at y = -0.385; the workspace's edge at y = -0.33.
+    targets = approach_targets(np.array([0.1, -0.2]), np.array([0.0, 1.0]),
+                               np.array([0.0, 1.0]), radius=0.065, standoff=0.12)
+    region = np.array([[-1.0, -0.33], [1.0, -0.33], [1.0, 1.0], [-1.0, 1.0]])
+    inside = standoff_within(targets, region, shortest=0.06)
+    assert inside.standoff == pytest.approx([0.1, -0.33])  # on the edge: 0.065 m behind
+    assert inside.contact == pytest.approx(targets.contact)
+    tight = np.array([[-1.0, -0.28], [1.0, -0.28], [1.0, 1.0], [-1.0, 1.0]])
+    assert standoff_within(targets, tight, shortest=0.06).standoff == pytest.approx(
+        [0.1, -0.265 - 0.06])  # no room even there: the shortest standoff
+    roomy = np.array([[-1.0, -0.5], [1.0, -0.5], [1.0, 1.0], [-1.0, 1.0]])
+    assert standoff_within(targets, roomy, shortest=0.06) is targets
+    # The whole robot inside (its radius in from the edge): 0.065 m farther in, so shortest.
+    assert standoff_within(targets, region, shortest=0.06, margin=0.065).standoff == \
+        pytest.approx([0.1, -0.265 - 0.06])
+
+
+def test_the_way_round_keeps_the_pusher_in_view_where_the_other_side_allows():
+    # From above the box to below it: the shorter way passes its right-hand corners, which
+    # lie beyond the workspace's right edge (x = 0.5); the way round the left stays inside.
+    obstacle = inflate_polygon(np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]]),
+                               0.095)
+    start, goal = np.array([0.3, 0.45]), np.array([0.3, -0.45])
+    free = _path_via_corners(start, goal, obstacle, waypoint_margin=0.02)
+    assert max(p[0] for p in free) > 0.5
+    region = np.array([[-1.0, -1.0], [0.5, -1.0], [0.5, 1.0], [-1.0, 1.0]])
+    kept = _path_via_corners(start, goal, obstacle, waypoint_margin=0.02, region=region,
+                             margin=0.065)
+    assert max(p[0] for p in kept[:-1]) < 0.5 - 0.065 and np.allclose(kept[-1], goal)
+    # Boxed in on both sides: the shortest way, as without a workspace.
+    narrow = np.array([[-0.45, -1.0], [0.45, -1.0], [0.45, 1.0], [-0.45, 1.0]])
+    assert np.allclose(_path_via_corners(start, goal, obstacle, waypoint_margin=0.02,
+                                         region=narrow, margin=0.065), free)
