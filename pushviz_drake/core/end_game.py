@@ -11,8 +11,13 @@ stalls the same way sooner (the weaker pusher's share falls below what moves it)
 What is left is small, and two primitives finish it:
 
 - a **turn in place** to the target's heading (:mod:`pushviz_drake.core.turning`: G moves a
-  few millimetres per radian), where its room fits and the yaw left is worth it (where it
-  does not fit, a yaw left of more than a degree is the planner's again);
+  few millimetres per radian), where what it sweeps fits and the yaw left is worth it (where
+  it does not fit, a yaw left of more than a degree is the planner's again). The pushers'
+  room all round, which a turn in a plan needs, is not asked for: they are beside the object
+  already, and their way round it keeps in view (:mod:`pushviz_drake.core.approach`). With
+  it, random 200 scenario 0039, its target with a short face beside the image's edge,
+  stalled 1.3 cm and 3.8 deg off and was replanned into a manoeuvre away and back until it
+  ran out of time; without it, it parks;
 - a **straight final leg** onto the target along the face whose motion direction points
   most nearly at it, so that the law homes on a target ahead of the object, where it
   converges, instead of abeam.
@@ -65,7 +70,8 @@ def end_game_legs(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray
     legs: list[Leg] = []
     yaw = abs(float(goal[2]))
     if (settings.turn_room > 0.0 and yaw >= END_GAME_TURN
-            and turn_fits(start, float(goal[2]), footprint, workspace, settings)):
+            and turn_fits(start, float(goal[2]), footprint, workspace, settings,
+                          room_all_round=False)):
         legs.append(Leg.turning(start, float(goal[2])))
         start = np.array([0.0, 0.0, goal[2]])
     elif yaw > END_GAME_YAW:

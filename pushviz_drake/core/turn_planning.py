@@ -98,12 +98,12 @@ def pivot_points(workspace: np.ndarray, radius: float, extra=()) -> np.ndarray:
 
 
 def turn_fits(pose: np.ndarray, yaw: float, footprint: np.ndarray, workspace: np.ndarray,
-              settings: PlanSettings) -> bool:
+              settings: PlanSettings, *, room_all_round: bool = True) -> bool:
     """A turn in place can be made at ``pose`` (in the frame of ``workspace``) to heading
-    ``yaw``: its sweep lies inside (:func:`sweep_clear`), and so does the footprint grown by
-    the pushers' room (they go round it first)."""
+    ``yaw``: its sweep lies inside (:func:`sweep_clear`), and so do the footprint and, with
+    ``room_all_round``, the footprint grown by the pushers' room (they go round it first)."""
     checker = make_checker(footprint, workspace, settings.room, pose, pose)
-    inside = checker.room_slack <= 0.0 and checker.bare_slack <= 0.0
+    inside = checker.bare_slack <= 0.0 and (checker.room_slack <= 0.0 or not room_all_round)
     return bool(inside and sweep_clear(workspace, settings, pose[:2], float(pose[2]), yaw))
 
 

@@ -4,6 +4,7 @@ plan that takes the object away and back."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -16,7 +17,7 @@ from pushviz_drake.core.end_game import (
     end_game_legs,
 )
 from pushviz_drake.core.planning import PlanSettings, push_axes
-from pushviz_drake.core.turning import turn_room_radius
+from pushviz_drake.core.turning import turn_body, turn_room_radius
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
 TABLE = np.array([[-0.9, -0.7], [0.9, -0.7], [0.9, 0.7], [-0.9, 0.7]])
@@ -92,3 +93,19 @@ def test_no_turn_where_its_disc_leaves_the_table_and_no_push_from_outside_it():
     # at the goal: no end game.
     tight = TABLE + np.array([0.0, 0.21 - 0.7])
     assert end_game_legs(goal, BOX, tight, AXES, _settings()) is None
+
+
+def test_beside_the_edge_the_turn_needs_its_sweep_not_the_pushers_room_all_round():
+    # The box's +y face 0.1 m from the table's edge: the footprint grown by the pushers' room
+    # crosses it (the pushers are beside the box already, and go round it in view), but what
+    # a 3 deg turn sweeps, the box and the robots at their turning contacts, stays inside.
+    table = TABLE + np.array([0.0, 0.3 - 0.7])
+    settings = dataclasses.replace(_settings(), turn_body=tuple(
+        map(tuple, turn_body(BOX, pusher_radius=0.065))))
+    goal = np.array([0.0, 0.02, math.radians(3.0)])
+    legs = end_game_legs(goal, BOX, table, AXES, settings)
+    assert legs is not None and [leg.turn for leg in legs] == [1, 0]
+    assert legs[-1].goal == pytest.approx(goal, abs=GOAL_TOL)
+    # A turn far enough to swing a robot over the edge is not made.
+    assert end_game_legs(np.array([0.0, 0.02, math.radians(25.0)]), BOX, table, AXES,
+                         settings) is None
