@@ -259,10 +259,9 @@ class _Checker:
     Along a path, by the direction of motion: also the strip ``room`` deep behind the pushed
     face where the pushers are (:meth:`PushAxis.behind`), and at the start and at every cusp
     (where the pushers go round the object to the other face) the footprint grown by ``room``
-    all round. The object
-    and the room all round may intrude as far as the start or the target already do
-    (``*_slack``); the strip behind a pushed face only as far as the object itself does: a
-    face whose pushers would stand beyond the edge is not pushed."""
+    all round. The object and the room all round may intrude as far as the start or the
+    target already do (``*_slack``); the strip behind a pushed face only as far as the object
+    itself does: a face whose pushers would stand beyond the edge is not pushed."""
 
     bare: np.ndarray
     room: float
