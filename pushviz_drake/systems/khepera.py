@@ -204,7 +204,7 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         targets, region = self._approach(H_inv, selection)
         if role is None:
             role = provisional_role(np.array(self._positions(features)), targets, self._obstacle,
-                                    region, p.radius)
+                                    region, self._pass_margin)
         if phase == Phase.PUSH:
             if selection.turn:
                 return self._turn(features, context, selection, role)
@@ -233,7 +233,7 @@ class KheperaPusherAdapter(PushPhaseAdapter):
                 max_speed=p.approach_speed,
                 stepping_out=latched[robot],
                 region=region,
-                margin=p.radius,
+                margin=self._pass_margin,
             )
         if phase == Phase.TRAVEL and all(pusher.valid for pusher in features.pushers):
             for robot, stop in enumerate(

@@ -146,6 +146,12 @@ class PushPhaseAdapter(LeafSystem):
         # The nearest behind its contact a pusher lines up where the workspace's edge leaves
         # no more room: 1 cm outside the approach's waypoints round the obstacle.
         self._shortest_standoff = clearance + WAYPOINT_MARGIN + 0.01
+        # How far inside the workspace (itself ``workspace_margin_px`` inside the image) the
+        # way round keeps its corner waypoints, which a pusher drives past: half its radius
+        # (a standoff, where it stops, keeps all of it inside). The whole radius sent the
+        # robots of a start beside the image's edge round the far end of the box (a corner
+        # 5.8 cm inside); the corner that took a robot out of view was 7 mm inside.
+        self._pass_margin = 0.5 * radius
         arm = float(np.max(np.hypot(*np.asarray(footprint, float).T)))
         self._still_test = None if phases.cannot_move_time <= 0.0 else StillTest(
             duration=phases.cannot_move_time, distance=phases.still_distance, arm=arm,
@@ -238,7 +244,7 @@ class PushPhaseAdapter(LeafSystem):
             for pusher in features.pushers
         ]
         targets, region = self._approach(H_inv, selection)
-        return assign_role(seen, targets, self._obstacle, region, self._radius)
+        return assign_role(seen, targets, self._obstacle, region, self._pass_margin)
 
     def _update(self, context, discrete_state):
         """Lost-sight halt, phase advance, stall detection and re-selection, and the roles
