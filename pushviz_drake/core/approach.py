@@ -25,7 +25,9 @@ import numpy as np
 
 from pushviz_drake.core.angles import signed_angle
 from pushviz_drake.core.polygon import (
+    depths_inside,
     edge_distances,
+    face_normals,
     inflate_polygon,
     point_in_polygon,
     segment_hits_polygon,
@@ -96,9 +98,7 @@ def standoff_within(targets: ApproachTargets, region: np.ndarray, shortest: floa
     pusher lines up closer to the object instead of leaving the view. Unchanged when already
     inside."""
     region = np.asarray(region, dtype=float)
-    edges = np.roll(region, -1, axis=0) - region
-    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
-    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    outward = -face_normals(region)
     full = float(np.linalg.norm(targets.contact - targets.standoff))
     # Inside edge i at distance s behind the contact: depth_i + s * leave_i <= 0.
     depth = np.einsum("ij,ij->i", outward, targets.contact - region) + float(margin)
@@ -201,9 +201,7 @@ def _path_via_corners(
     obstacle = np.ascontiguousarray(obstacle, dtype=float)
     corners = inflate_polygon(obstacle, waypoint_margin)
     if region is not None:
-        region = np.asarray(region, dtype=float)
-        inside = np.array([point_in_polygon(c, region) and edge_distances(region, c).min()
-                           >= margin for c in corners])
+        inside = depths_inside(region, corners) >= margin
         if not np.all(inside):
             path = _dijkstra(start, goal, obstacle, corners, waypoint_margin, inside)
             if path is not None:

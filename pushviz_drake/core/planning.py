@@ -243,9 +243,7 @@ def outside_by(polygon: np.ndarray, poses: np.ndarray, region: np.ndarray) -> np
     """(N,) how far the farthest vertex of ``polygon`` placed at each of ``poses`` lies outside
     the convex CCW ``region`` (negative: inside by that margin)."""
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    edges = np.roll(region, -1, axis=0) - region
-    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
-    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    outward = -face_normals(region)
     x = c[:, None] * polygon[:, 0] - s[:, None] * polygon[:, 1] + poses[:, :1]
     y = s[:, None] * polygon[:, 0] + c[:, None] * polygon[:, 1] + poses[:, 1:2]
     signed = ((x[:, :, None] - region[:, 0]) * outward[:, 0]

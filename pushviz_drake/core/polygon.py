@@ -154,6 +154,15 @@ def face_normals(polygon: np.ndarray) -> np.ndarray:
     return normals / np.linalg.norm(normals, axis=1, keepdims=True)
 
 
+def depths_inside(polygon: np.ndarray, points) -> np.ndarray:
+    """(K,) how deep each of ``points`` (K, 2) lies inside the CCW convex ``polygon``: the
+    distance to the nearest edge's line, negative outside."""
+    region = np.asarray(polygon, dtype=float)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    return np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :],
+                            face_normals(region)), axis=1)
+
+
 def edge_distances(polygon: np.ndarray, point: np.ndarray) -> np.ndarray:
     """Distances from ``point`` (2,) or points (..., 2) to the polygon's n edges (edge i:
     vertex i -> i+1): shape (n,) or (..., n)."""

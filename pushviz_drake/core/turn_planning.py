@@ -44,7 +44,7 @@ from pushviz_drake.core.planning import (
     outside_by,
     plan_manoeuvre,
 )
-from pushviz_drake.core.polygon import convex_hull_ccw
+from pushviz_drake.core.polygon import convex_hull_ccw, depths_inside
 
 #: Pivot grid spacing (m) and headings tried at a pivot.
 PIVOT_SPACING = 0.1
@@ -113,7 +113,7 @@ def sweep_clear(workspace: np.ndarray, settings: PlanSettings, pivot, yaw_from: 
     keeps what it sweeps inside the convex CCW ``workspace``: the disc of
     ``settings.turn_room`` fits there, or every point of ``settings.turn_body`` does at
     headings ``SWEEP_STEP`` apart along the turn."""
-    if _depths(workspace, [pivot])[0] >= settings.turn_room:
+    if depths_inside(workspace, [pivot])[0] >= settings.turn_room:
         return True
     body = _body(settings)
     if body is None:
@@ -129,19 +129,7 @@ def _fits(workspace: np.ndarray, radius: float, points) -> np.ndarray:
     """Those of ``points`` (K, 2) with the disc of ``radius`` about them inside the convex
     CCW ``workspace``."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    return points[_depths(workspace, points) >= radius]
-
-
-def _depths(workspace: np.ndarray, points) -> np.ndarray:
-    """(K,) how deep each of ``points`` (K, 2) lies inside the convex CCW ``workspace`` (m:
-    its distance to the nearest edge's line; negative outside)."""
-    region = np.asarray(workspace, dtype=float)
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    edges = np.roll(region, -1, axis=0) - region
-    inward = np.column_stack([-edges[:, 1], edges[:, 0]])
-    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
-    return np.min(np.einsum("kij,ij->ki", points[:, None, :] - region[None, :, :], inward),
-                  axis=1)
+    return points[depths_inside(workspace, points) >= radius]
 
 
 def _body(settings: PlanSettings) -> np.ndarray | None:
@@ -167,7 +155,7 @@ def _sweeps(pivots: np.ndarray, headings: np.ndarray, workspace: np.ndarray,
     """(P, H, H): the turn about pivot p from heading j1 to heading j2 (the short way) is
     :func:`sweep_clear`, for all at once: the turn body tried at ``SWEEP_STEP`` headings."""
     n_p, n_h = len(pivots), len(headings)
-    disc = _depths(workspace, pivots) >= settings.turn_room
+    disc = depths_inside(workspace, pivots) >= settings.turn_room
     body = _body(settings)
     if body is None:
         return np.broadcast_to(disc[:, None, None], (n_p, n_h, n_h)).copy()

@@ -73,9 +73,9 @@ class KheperaAdapterParams:
     approach_speed: float
     #: How far (m) beyond its contact position along y a pushing robot steers at.
     aim_ahead: float
-    #: The workspace (CCW, image frame: x = u, y = -v) the robots' standoffs are kept in,
-    #: the whole robot and so its marker (:func:`~pushviz_drake.core.approach.standoff_within`);
-    #: empty: anywhere.
+    #: The workspace (CCW, image frame: x = u, y = -v) the approach keeps the robots in: the
+    #: standoffs the whole robot and so its marker, the way round where it can
+    #: (:func:`~pushviz_drake.core.approach.standoff_within`); empty: anywhere.
     workspace: tuple = ()
 
     @classmethod
