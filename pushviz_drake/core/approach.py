@@ -320,9 +320,14 @@ def path_length(start: np.ndarray, goal: np.ndarray, obstacle: np.ndarray,
     return float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
 
 
+#: A pairing in use gives way to the other only when that one's longer path is this much
+#: shorter (m): with the corners' noise the two can be within millimetres of each other.
+REPAIR_GAIN = 0.05
+
+
 def assign_pushers(
     positions: np.ndarray, targets: tuple[np.ndarray, np.ndarray], obstacle: np.ndarray,
-    region: np.ndarray | None = None, margin: float = 0.0,
+    region: np.ndarray | None = None, margin: float = 0.0, current: tuple[int, int] | None = None,
 ) -> tuple[int, int]:
     """Which pusher goes to which target: (index for target 0, index for target 1).
 
@@ -330,13 +335,20 @@ def assign_pushers(
     Minimising the longer path, rather than the total, keeps a pusher from being sent past
     the other along the same side of the object: the one in front takes the far target.
     Positions, targets, obstacle (and the workspace ``region`` the paths keep ``margin``
-    inside where they can) in one frame.
+    inside where they can) in one frame. With the pairing in use (``current``), the other
+    one only if its longer path is ``REPAIR_GAIN`` shorter: on the way, one pusher can come
+    to stand on the other's straight way in, and then the one behind waits for good
+    (:func:`must_yield`) unless they trade targets.
     """
     p = np.asarray(positions, dtype=float)
     d = [[path_length(p[i], targets[j], obstacle, region, margin) for j in (0, 1)]
          for i in (0, 1)]
     keep = (max(d[0][0], d[1][1]), d[0][0] + d[1][1])
     swap = (max(d[1][0], d[0][1]), d[1][0] + d[0][1])
+    if current == (0, 1):
+        return (0, 1) if keep[0] <= swap[0] + REPAIR_GAIN else (1, 0)
+    if current == (1, 0):
+        return (1, 0) if swap[0] <= keep[0] + REPAIR_GAIN else (0, 1)
     return (0, 1) if keep <= swap else (1, 0)
 
 

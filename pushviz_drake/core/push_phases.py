@@ -8,7 +8,8 @@ is there, the approach starts again from ``TRAVEL``. After ``max_reselections`` 
 further stall ends in ``STOPPED``, and so does losing sight of the object or of a pusher for
 more than ``lost_timeout`` seconds, and pushing an object that does not move (``StillTest``:
 "cannot move"). Which pusher takes P_L (its role) is decided once every
-pusher is seen, and decided again after each re-selection.
+pusher is seen, and decided again after each re-selection; while they travel, the pushers
+trade points when that makes the longer way clearly shorter.
 
 Everything here is in the object frame O (metres) or in image units as given; no camera model.
 """
@@ -106,14 +107,16 @@ def next_phase_state(
     stall_decrease: float,
     max_reselections: int,
     lost_timeout: float,
-    assign_role: Callable[[], int | None],
+    assign_role: Callable[[int | None], int | None],
     still_test: StillTest | None = None,
 ) -> PhaseState:
     """The state after ``frame``: lost-sight halt, phase advance, stall detection and
-    re-selection, and the role. ``assign_role()`` gives the pusher taking P_L from this frame,
-    or None while it cannot be told (a pusher unseen); it is called only when the role is
-    still open and the pushers are not retreating. With ``still_test`` an object that has
-    not moved over its duration of pushing halts the pushers ("cannot move")."""
+    re-selection, and the role. ``assign_role(role)`` gives the pusher taking P_L from this
+    frame, the one in use being ``role`` (None: still open), or None while it cannot be told
+    (a pusher unseen; a role in use is kept then); it is called while the role is open and
+    the pushers are not retreating, and on every frame of TRAVEL. With ``still_test`` an
+    object that has not moved over its duration of pushing halts the pushers ("cannot
+    move")."""
     if state.phase in (Phase.DONE, Phase.STOPPED):
         return state
     if still_test is not None:
@@ -162,8 +165,9 @@ def next_phase_state(
             window = None
     elif frame.arrived:  # TRAVEL, ALIGN, CONTACT
         phase = Phase(int(phase) + 1)
-    if role is None and phase != Phase.RETREAT:
-        role = assign_role()
+    if (role is None and phase != Phase.RETREAT) or phase == Phase.TRAVEL:
+        assigned = assign_role(role)
+        role = role if assigned is None else assigned
     return PhaseState(phase, role, count, window, state.last_seen, reason, state.still)
 
 
@@ -210,23 +214,25 @@ def assign_role(
     obstacle: np.ndarray,
     region: np.ndarray | None = None,
     margin: float = 0.0,
+    current: int | None = None,
 ) -> int | None:
     """The pusher that takes P_L: the pairing of pushers (at ``positions``, None for one that
     is not seen) with the standoffs of ``targets`` (of P_L, P_R) whose longer path around
     ``obstacle`` (kept ``margin`` inside the workspace ``region`` where it can) is shorter
-    (:func:`assign_pushers`). None while a pusher is not seen: its position is not known,
-    and the role is kept for the rest of the approach."""
+    (:func:`assign_pushers`; the role in use, ``current``, changes only for a clearly
+    shorter one). None while a pusher is not seen: its position is not known."""
     if any(position is None for position in positions):
         return None
-    return provisional_role(np.array(positions), targets, obstacle, region, margin)
+    return provisional_role(np.array(positions), targets, obstacle, region, margin, current)
 
 
 def provisional_role(
     positions: np.ndarray, targets: tuple[ApproachTargets, ApproachTargets], obstacle: np.ndarray,
-    region: np.ndarray | None = None, margin: float = 0.0,
+    region: np.ndarray | None = None, margin: float = 0.0, current: int | None = None,
 ) -> int:
     """The pairing of :func:`assign_role` from ``positions`` as they are read, for one frame's
     commands while the role is still open (a pusher not seen is not driven then, so where it
     is read to be only decides which point the other heads for meanwhile)."""
     standoffs = (targets[0].standoff, targets[1].standoff)
-    return assign_pushers(positions, standoffs, obstacle, region, margin)[0]
+    pairing = None if current is None else (current, 1 - current)
+    return assign_pushers(positions, standoffs, obstacle, region, margin, pairing)[0]

@@ -142,7 +142,9 @@ class KheperaPusherAdapter(PushPhaseAdapter):
     homography (pusher markers and the object's top face share one plane). Which pusher takes
     which pushing point is decided at the start, once both robots are seen: the pairing whose
     longer path around the object is shorter (``assign_role``; until then each frame's
-    commands use that pairing from the positions as read). A robot that TRAVEL sends out from
+    commands use that pairing from the positions as read); on the way they trade points when
+    the other pairing's longer path becomes ``REPAIR_GAIN`` shorter (one robot parked on the
+    other's way in would otherwise hold it up for good). A robot that TRAVEL sends out from
     beside the object keeps stepping out until it has left the planner's waypoint polygon (a
     second discrete state, one flag per robot, ``stepping_out``; see ``approach_command``).
 

@@ -125,7 +125,8 @@ class PushPhaseAdapter(LeafSystem):
 
     ``radius``: the pushers' (m); the approach plans around ``footprint`` (the object's, in its
     own frame) grown by ``radius + clearance`` (``self._obstacle``). The role (the pusher
-    taking P_L) is assigned once both pushers are seen (``assign_role``).
+    taking P_L) is assigned once both pushers are seen, and reviewed while they travel
+    (``assign_role``).
 
     A subclass declares its commands output with :meth:`_declare_commands` (a value with an
     ``arrived`` tuple, one flag per pusher; other outputs computed from it depend on
@@ -237,14 +238,14 @@ class PushPhaseAdapter(LeafSystem):
         return tuple(standoff_within(t, region, self._shortest_standoff, margin=self._radius)
                      for t in targets), region
 
-    def _assign_role(self, features: ImageFeatures, selection) -> int | None:
+    def _assign_role(self, features: ImageFeatures, selection, current: int | None) -> int | None:
         H_inv = invert_homography(features.object_homography)
         seen = [
             apply_homography(H_inv, pusher.position) if pusher.valid else None
             for pusher in features.pushers
         ]
         targets, region = self._approach(H_inv, selection)
-        return assign_role(seen, targets, self._obstacle, region, self._pass_margin)
+        return assign_role(seen, targets, self._obstacle, region, self._pass_margin, current)
 
     def _update(self, context, discrete_state):
         """Lost-sight halt, phase advance, stall detection and re-selection, and the roles
@@ -280,7 +281,7 @@ class PushPhaseAdapter(LeafSystem):
             stall_decrease=p.stall_decrease,
             max_reselections=p.max_reselections,
             lost_timeout=p.lost_timeout,
-            assign_role=lambda: self._assign_role(features, status.selection),
+            assign_role=lambda role: self._assign_role(features, status.selection, role),
             still_test=self._still_test,
         )
         discrete_state.get_mutable_vector(self._state).SetFromVector(_pack(new))

@@ -61,6 +61,22 @@ def test_the_pusher_in_front_takes_the_far_target():
     assert assign_pushers(positions, (near, far), OBSTACLE) == (1, 0)
 
 
+def test_a_pusher_parked_on_the_others_way_in_trades_targets():
+    # Both behind the -x face (x = -0.495 with the growth): pusher 1 has reached its standoff
+    # at y = -0.12, pusher 0 stands 0.13 m below it on the same line, bound for y = +0.12 past
+    # it, and waits there for good (must_yield). Traded, the longer way is 0.24 m instead of
+    # 0.37 m: the pairing in use gives way. Not for a gain under REPAIR_GAIN.
+    positions = np.array([[-0.58, -0.25], [-0.585, -0.119]])
+    targets = (np.array([-0.585, 0.119]), np.array([-0.585, -0.119]))
+    assert assign_pushers(positions, targets, OBSTACLE, current=(0, 1)) == (1, 0)
+    # Side by side, each 0.02 m off the middle, 0.115 m behind: crossed, the longer way is
+    # 0.18 m; straight, 0.15 m.
+    closer = np.array([[-0.7, -0.02], [-0.7, 0.02]])
+    assert assign_pushers(closer, targets, OBSTACLE) == (1, 0)
+    assert assign_pushers(closer, targets, OBSTACLE, current=(0, 1)) == (0, 1)
+    assert assign_pushers(closer, targets, OBSTACLE, current=(1, 0)) == (1, 0)
+
+
 def test_separate_sides_keep_the_direct_pairing():
     positions = np.array([[-0.2, 0.5], [-0.2, -0.5]])
     targets = (np.array([0.1, 0.385]), np.array([0.1, -0.385]))

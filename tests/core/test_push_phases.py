@@ -45,8 +45,8 @@ def _step(state, frame=SEEN, *, role=1, **frame_changes):
     """One frame; the role assignment (if asked) answers ``role`` and is recorded."""
     asked = []
 
-    def assign():
-        asked.append(True)
+    def assign(current):
+        asked.append(current)
         return role
 
     new = next_phase_state(
@@ -181,8 +181,16 @@ def test_the_role_is_asked_for_until_it_can_be_told_and_then_kept():
     assert asked and waiting.role is None
     assigned, _ = _step(waiting, role=1)
     assert assigned.role == 1
-    kept, asked = _step(assigned, role=0)
-    assert kept.role == 1 and not asked
+    # While they travel the assignment is reviewed (a pairing in use changes only for a
+    # clearly shorter one, assign_pushers' REPAIR_GAIN), and its answer taken; no answer (a
+    # pusher unseen) keeps the role.
+    reviewed, asked = _step(assigned, role=0)
+    assert reviewed.role == 0 and asked
+    kept, _ = _step(assigned, role=None)
+    assert kept.role == 1
+    # From ALIGN on, the pushers keep their points.
+    aligning, asked = _step(dataclasses.replace(assigned, phase=Phase.ALIGN), role=0)
+    assert aligning.role == 1 and not asked
 
 
 def _targets(standoff_L, standoff_R):
@@ -260,7 +268,7 @@ def test_pushing_an_object_that_does_not_move_stops_with_cannot_move():
     frame = dataclasses.replace(SEEN, object_homography=H, pushing=True)
     for k in range(12):
         state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
-                                 assign_role=lambda: 0, still_test=test, **LIMITS)
+                                 assign_role=lambda role: 0, still_test=test, **LIMITS)
         if state.phase == Phase.STOPPED:
             break
     assert state.phase == Phase.STOPPED and state.stop_reason == "cannot move"
@@ -269,5 +277,5 @@ def test_pushing_an_object_that_does_not_move_stops_with_cannot_move():
     state = _state(Phase.TRAVEL)
     for k in range(30):
         state = next_phase_state(state, dataclasses.replace(frame, time=10.0 + 0.1 * k),
-                                 assign_role=lambda: 0, still_test=test, **LIMITS)
+                                 assign_role=lambda role: 0, still_test=test, **LIMITS)
     assert state.phase != Phase.STOPPED
