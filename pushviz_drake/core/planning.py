@@ -87,7 +87,8 @@ class PlanSettings:
     time_limit: float = 0.0
     #: Legs shorter than this (m, travelled by G) are merged into their neighbours.
     min_leg: float = 0.08
-    #: Length (m) of the straight push onto the target that ends every plan.
+    #: Length (m) of the straight push onto the target that ends every plan (where none
+    #: does, shorter ones are tried: ``FINAL_APPROACH_SHARES``).
     final_approach: float = 0.3
     #: Seed of OMPL's sampler (set before each search, see :func:`_seed_ompl`).
     seed: int = 1

@@ -21,6 +21,7 @@ Candidates are checked cheapest first with the same validity test as every other
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -59,13 +60,35 @@ LINE_POINTS = 12
 #: Headings (rad) apart at which a turn's sweep is checked (a point 0.5 m from G bulges
 #: 0.08 mm outside the chord between two).
 SWEEP_STEP = math.radians(2.0)
+#: Where no plan ends with the full ``PlanSettings.final_approach``, these shares of it are
+#: tried in turn (0.2, 0.15, 0.1 m of 0.3 m). A target beside the workspace's edge leaves
+#: room to line up on it only from a few directions, and 0.3 m back along all of them can
+#: leave the workspace (random 200 scenarios 0046, 0125 and 0180 had no plan so). The law
+#: homes over a shorter push as well, the last centimetres being the end game's.
+FINAL_APPROACH_SHARES = (1.0, 2.0 / 3.0, 0.5, 1.0 / 3.0)
 
 
 def plan_with_turns(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarray,
                     axes: tuple[PushAxis, ...], settings: PlanSettings) -> Plan:
     """The cheaper of :func:`~pushviz_drake.core.planning.plan_manoeuvre`'s plan and the best
-    plan with one turn in place (none when ``settings.turn_room`` is 0). Raises NoPlanError
-    when neither exists."""
+    plan with one turn in place (none when ``settings.turn_room`` is 0), ending with the
+    longest final push of ``FINAL_APPROACH_SHARES`` that gives one. Raises NoPlanError when
+    none exists."""
+    t0 = time.perf_counter()
+    for share in FINAL_APPROACH_SHARES:
+        length = share * settings.final_approach
+        try:
+            plan = _plan_with_turns(goal, footprint, workspace, axes,
+                                    dataclasses.replace(settings, final_approach=length))
+        except NoPlanError as e:
+            error = e
+            continue
+        return dataclasses.replace(plan, planning_time=time.perf_counter() - t0)
+    raise NoPlanError(f"{error} (nor with a final push of {length:.2f} m)")
+
+
+def _plan_with_turns(goal, footprint, workspace, axes, settings: PlanSettings) -> Plan:
+    """:func:`plan_with_turns` with the final push of ``settings`` alone."""
     t0 = time.perf_counter()
     try:
         plain = plan_manoeuvre(goal, footprint, workspace, axes, settings)

@@ -121,3 +121,22 @@ def test_plans_beside_the_edge_use_turns_whose_sweep_stays_on_the_table():
     for leg in plan.legs:
         assert np.max(checker.violations(leg.poses)) <= 1e-9
     assert np.allclose(plan.legs[-1].goal, goal, atol=GOAL_TOL)
+
+
+def test_a_target_with_room_for_a_short_final_push_only_gets_one():
+    # The box's long axis along x, the target 0.2 m ahead of it. The workspace ends 0.17 m
+    # behind the box (the pushers' 0.15 m and 2 cm) and 2 cm beyond the target: a final
+    # push of 0.3 m would start 0.1 m back, with its pushers beyond the edge, and no other
+    # direction fits; 0.2 m (FINAL_APPROACH_SHARES) is one straight leg from where it is.
+    workspace = np.array([[-0.57, -0.4], [0.62, -0.4], [0.62, 0.4], [-0.57, 0.4]])
+    goal = np.array([0.2, 0.0, 0.0])
+    settings = _settings(turns=False)
+    with pytest.raises(NoPlanError):
+        plan_manoeuvre(goal, BOX, workspace, AXES, settings)
+    plan = plan_with_turns(goal, BOX, workspace, AXES, settings)
+    assert len(plan.legs) == 1 and plan.face_switches == 0
+    assert np.allclose(plan.legs[-1].goal, goal, atol=GOAL_TOL)
+    poses = plan.legs[0].poses
+    assert np.allclose(poses[:, 1:], 0.0, atol=1e-9)  # straight along x
+    checker = make_checker(BOX, workspace, ROOM, np.zeros(3), goal)
+    assert checker.path_valid(poses, AXES[plan.legs[0].axis])
