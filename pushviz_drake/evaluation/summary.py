@@ -139,7 +139,7 @@ def plot_summary(records: list[dict], path: str | Path, *, position_tolerance: f
     ax.axis("off")
     rows = success_table(records)
     table = ax.table(
-        cellText=[[label, n, f"{100 * rate:.0f} %", f"{pos:.2f}", f"{yaw:.2f}"]
+        cellText=[[label, n, f"{100 * rate:.1f} %", f"{pos:.2f}", f"{yaw:.2f}"]
                   for label, n, rate, pos, yaw in rows],
         colLabels=["start |yaw err|", "n", "success", "pos. (cm)", "yaw (deg)"],
         colWidths=[0.34, 0.12, 0.18, 0.18, 0.18],
