@@ -83,7 +83,9 @@ class PlanSettings:
     room: float
     #: OMPL's RRTConnect, when neither the direct path nor one stop is valid: its time
     #: budget (s) per axis and final direction (and as much again to simplify); 0 (the
-    #: default): not tried, so that a plan never depends on how busy the machine is.
+    #: default): not tried. The budget is wall time, so what it finds depends on how busy
+    #: the machine is: :func:`~pushviz_drake.core.turn_planning.plan_with_turns` (the
+    #: planner's entry) tries it last, for tasks that have no plan without it.
     time_limit: float = 0.0
     #: Legs shorter than this (m, travelled by G) are merged into their neighbours.
     min_leg: float = 0.08

@@ -72,19 +72,31 @@ def plan_with_turns(goal: np.ndarray, footprint: np.ndarray, workspace: np.ndarr
                     axes: tuple[PushAxis, ...], settings: PlanSettings) -> Plan:
     """The cheaper of :func:`~pushviz_drake.core.planning.plan_manoeuvre`'s plan and the best
     plan with one turn in place (none when ``settings.turn_room`` is 0), ending with the
-    longest final push of ``FINAL_APPROACH_SHARES`` that gives one. Raises NoPlanError when
-    none exists."""
+    longest final push of ``FINAL_APPROACH_SHARES`` that gives one; all of these without
+    OMPL's RRTConnect, and then, when none exists and ``settings.time_limit`` > 0, the
+    plan without a turn that RRTConnect finds within it (the longest final push first).
+    Raises NoPlanError when none exists."""
     t0 = time.perf_counter()
-    for share in FINAL_APPROACH_SHARES:
+    exact = dataclasses.replace(settings, time_limit=0.0)
+    attempts = [(share, True) for share in FINAL_APPROACH_SHARES]
+    if settings.time_limit > 0.0:
+        attempts += [(share, False) for share in FINAL_APPROACH_SHARES]
+    error = None
+    for share, deterministic in attempts:
         length = share * settings.final_approach
         try:
-            plan = _plan_with_turns(goal, footprint, workspace, axes,
-                                    dataclasses.replace(settings, final_approach=length))
+            if deterministic:
+                plan = _plan_with_turns(goal, footprint, workspace, axes,
+                                        dataclasses.replace(exact, final_approach=length))
+            else:
+                plan = plan_manoeuvre(goal, footprint, workspace, axes,
+                                      dataclasses.replace(settings, final_approach=length))
         except NoPlanError as e:
-            error = e
+            error = error or e
             continue
         return dataclasses.replace(plan, planning_time=time.perf_counter() - t0)
-    raise NoPlanError(f"{error} (nor with a final push of {length:.2f} m)")
+    searched = ", nor with OMPL's RRTConnect" if settings.time_limit > 0.0 else ""
+    raise NoPlanError(f"{error} (nor with a final push down to {length:.2f} m{searched})")
 
 
 def _plan_with_turns(goal, footprint, workspace, axes, settings: PlanSettings) -> Plan:

@@ -136,6 +136,11 @@ class SelectorParams:
 PREDICTION_HORIZON = 120.0
 #: Smallest turning radius (m) a plan uses, for pushers that can turn the object about G.
 MIN_PLAN_RADIUS = 0.15
+#: OMPL's RRTConnect budget (s per axis and final direction, as much again to simplify), the
+#: planner's last resort (:func:`~pushviz_drake.core.turn_planning.plan_with_turns`): a
+#: target beside the edge can need a many-point turn that no direct, one-stop or turning
+#: plan is (random 200 scenario 0046: five face switches).
+RRT_BUDGET = 0.5
 
 
 def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerContext:
@@ -168,7 +173,7 @@ def planner_context(params: SelectorParams, footprint: np.ndarray) -> PlannerCon
         footprint=footprint, workspace_px=region, radius_of=radius_of,
         pushers_of=pushers_of,
         plan_settings=PlanSettings(
-            room=room,
+            room=room, time_limit=RRT_BUDGET,
             turn_room=turn_room_radius(footprint, pusher_radius=params.pusher_radius)
             if turns else 0.0,
             turn_body=tuple((float(x), float(y)) for x, y in body)),

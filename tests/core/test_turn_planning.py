@@ -3,6 +3,7 @@ one turn about G inside the workspace does, and every pose stays inside with its
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -140,3 +141,20 @@ def test_a_target_with_room_for_a_short_final_push_only_gets_one():
     assert np.allclose(poses[:, 1:], 0.0, atol=1e-9)  # straight along x
     checker = make_checker(BOX, workspace, ROOM, np.zeros(3), goal)
     assert checker.path_valid(poses, AXES[plan.legs[0].axis])
+
+
+def test_the_rrt_budget_leaves_plans_without_it_as_they_are():
+    # RRTConnect (PlanSettings.time_limit, wall time) is tried only where nothing else
+    # plans: a task the exact searches plan is planned the same with the budget, and a
+    # task nothing plans says what was searched.
+    goal = np.array([0.0, 0.0, math.pi])
+    budget = dataclasses.replace(_settings(True), time_limit=0.2)
+    exact, searched = (plan_with_turns(goal, BOX, TABLE, AXES, s)
+                       for s in (_settings(True), budget))
+    assert len(exact.legs) == len(searched.legs)
+    for a, b in zip(exact.legs, searched.legs, strict=True):
+        assert (a.axis, a.forward, a.turn) == (b.axis, b.forward, b.turn)
+        assert np.array_equal(a.poses, b.poses)
+    tight = np.array([[-0.45, -0.25], [0.45, -0.25], [0.45, 0.25], [-0.45, 0.25]])
+    with pytest.raises(NoPlanError, match="RRTConnect"):
+        plan_with_turns(goal, BOX, tight, AXES, budget)
