@@ -343,13 +343,13 @@ def assign_pushers(
     p = np.asarray(positions, dtype=float)
     d = [[path_length(p[i], targets[j], obstacle, region, margin) for j in (0, 1)]
          for i in (0, 1)]
-    keep = (max(d[0][0], d[1][1]), d[0][0] + d[1][1])
-    swap = (max(d[1][0], d[0][1]), d[1][0] + d[0][1])
-    if current == (0, 1):
-        return (0, 1) if keep[0] <= swap[0] + REPAIR_GAIN else (1, 0)
-    if current == (1, 0):
-        return (1, 0) if swap[0] <= keep[0] + REPAIR_GAIN else (0, 1)
-    return (0, 1) if keep <= swap else (1, 0)
+    # (longer, total) path of each pairing.
+    cost = {(0, 1): (max(d[0][0], d[1][1]), d[0][0] + d[1][1]),
+            (1, 0): (max(d[1][0], d[0][1]), d[1][0] + d[0][1])}
+    if current is not None:
+        other = (current[1], current[0])
+        return current if cost[current][0] <= cost[other][0] + REPAIR_GAIN else other
+    return (0, 1) if cost[(0, 1)] <= cost[(1, 0)] else (1, 0)
 
 
 #: Arrival tolerances of the approach phases (object frame).
