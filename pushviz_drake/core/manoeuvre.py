@@ -279,7 +279,7 @@ def auto_step(context: PlannerContext, select, m: Manoeuvre | None, H, H_t, t: f
             m = dataclasses.replace(m, paper_leg=True, infeasible="")
             return AutoStep(m, "leg", selection=paper, new_face=True,
                             message="no plan; one leg, as (42) allows")
-        return _leg_step(context, select, m, H, H_t, t, new_face=True)
+        return _leg_step(context, select, m, H, H_t, t, new_face=True, start=True)
     if stall:
         # Close to the target the end game finishes (a turn in place, a straight leg onto
         # it); else the paper's own leg from here, when the law would park the object on
@@ -335,9 +335,11 @@ def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     return bool(near)
 
 
-def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool) -> AutoStep:
-    """The decision that starts the current leg of ``m``."""
-    if m.infeasible and not m.legs:  # at the start: the robots never move
+def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool,
+              start: bool = False) -> AutoStep:
+    """The decision that starts the current leg of ``m`` (``start``: on the run's first
+    frame)."""
+    if m.infeasible and start:  # the robots never move
         return AutoStep(m, "infeasible", message=f"infeasible: {m.infeasible}")
     if m.infeasible:  # on the way: the paper's single leg from here is left to try
         m = dataclasses.replace(m, paper_leg=True, infeasible="")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from pushviz_drake.core.manoeuvre import (
     Manoeuvre,
     PlannerContext,
+    auto_step,
     on_next_leg,
     pursuit_pose,
     stall_value,
@@ -147,3 +149,39 @@ def test_the_next_leg_is_driven_as_planned_only_from_near_its_start():
     narrow = dataclasses.replace(context, workspace_px=np.array(
         [[-1.0, 0.6], [1.0, 0.6], [1.0, 1.4], [-1.0, 1.4]]))  # 0.8 m wide: no disc
     assert not on_next_leg(m, near, narrow)
+
+
+def test_a_stall_of_the_first_leg_with_no_plan_from_there_goes_on_with_the_papers_leg():
+    # Random 200 scenario 0041: a box 2.5 cm from the table's edge has no plan (the pushers
+    # have no room behind it), so the paper's leg, which meets (42), starts; it stalls with
+    # still no plan. The robots have moved: that is not the start, where no plan halts
+    # them, but a stall on the way, where the paper's leg from there is left to try.
+    box = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+    tight = np.array([[-0.45, -0.25], [2.0, -0.25], [2.0, 0.25], [-0.45, 0.25]])
+    context = PlannerContext(footprint=box, workspace_px=tight, radius_of=lambda y: 0.5,
+                             plan_settings=PlanSettings(room=0.115),
+                             follow_settings=SETTINGS)
+    choices = []
+
+    def select(H, H_goal, only):
+        choices.append(only)
+        return types.SimpleNamespace(feasible=True, y_O=np.array([1.0, 0.0]))
+
+    H, H_t = np.eye(3), pose_matrix((1.0, 0.0, math.radians(30.0)))
+    first = auto_step(context, select, None, H, H_t, 0.0, stall=False, current_y=None,
+                      homing_ready=False, max_replans=8)
+    assert first.action == "leg" and first.manoeuvre.paper_leg
+    assert first.message == "no plan; one leg, as (42) allows"
+    assert first.manoeuvre.legs == ()  # the paper's leg has no planned legs to record
+    moved = pose_matrix((0.3, 0.0, math.radians(10.0)))
+    stalled = auto_step(context, select, first.manoeuvre, moved, H_t, 42.0, stall=True,
+                        current_y=np.array([1.0, 0.0]), homing_ready=False, max_replans=8)
+    assert stalled.action == "leg" and stalled.manoeuvre.paper_leg
+    assert stalled.manoeuvre.replans == 1 and not stalled.manoeuvre.infeasible
+    assert stalled.message == "no plan from here, one leg (replan 1)"
+    assert choices[-1] is None  # the selector's own choice from where the object is
+    # With no selection that meets (42) either, the start halts the robots.
+    refused = auto_step(context, lambda *a: types.SimpleNamespace(feasible=False), None, H,
+                        H_t, 0.0, stall=False, current_y=None, homing_ready=False,
+                        max_replans=8)
+    assert refused.action == "infeasible"
