@@ -18,6 +18,7 @@ Prints a markdown table (and writes it to ``--markdown``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -38,8 +39,6 @@ FIRST_FRAMES_S = 0.2
 def first_selection_row(scenario) -> dict:
     """The first selection of ``scenario`` (run in projected mode for ``FIRST_FRAMES_S``) and
     its geometry in the world."""
-    import dataclasses  # noqa: PLC0415
-
     run = run_scenario(dataclasses.replace(scenario, mode="projected", duration=FIRST_FRAMES_S))
     start, target = scenario.object.initial_pose, scenario.object.target_pose
     yaw = math.radians(start.yaw_deg)
