@@ -28,7 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pushviz_drake.core.angles import wrap_angle  # noqa: E402
+from pushviz_drake.core.angles import rotate, wrap_angle  # noqa: E402
 from pushviz_drake.evaluation.suite import load_suite  # noqa: E402
 from pushviz_drake.run import run_scenario  # noqa: E402
 
@@ -42,7 +42,6 @@ def first_selection_row(scenario) -> dict:
     run = run_scenario(dataclasses.replace(scenario, mode="projected", duration=FIRST_FRAMES_S))
     start, target = scenario.object.initial_pose, scenario.object.target_pose
     yaw = math.radians(start.yaw_deg)
-    R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     at = np.array([start.x, start.y])
     row = {"name": scenario.name,
            "yaw_error_deg": math.degrees(wrap_angle(math.radians(start.yaw_deg
@@ -51,12 +50,12 @@ def first_selection_row(scenario) -> dict:
     selection = run.selection
     if selection is None:
         return row
-    direction = R @ selection.y_O
+    direction = rotate(selection.y_O, yaw)
     way = np.array([target.x, target.y]) - at
     cosine = float(direction @ way / max(np.linalg.norm(way), 1e-12))
     row.update(y_O=selection.y_O, direction=direction,
                off_bearing_deg=math.degrees(math.acos(np.clip(cosine, -1.0, 1.0))),
-               points=[R @ p + at for p in (selection.push.P_L, selection.push.P_R)])
+               points=[rotate(p, yaw) + at for p in (selection.push.P_L, selection.push.P_R)])
     return row
 
 
