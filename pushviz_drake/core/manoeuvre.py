@@ -319,7 +319,9 @@ def _paper_choice(select, H, H_t):
 def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     """The object (homography ``H``) is within half the drift limits of the start of the
     current leg of ``m`` (the one after a leg just done), so that leg can be driven as
-    planned (a turn in place: and its room fits where the object is). Replanning from a pose
+    planned (a turn in place: and its sweep fits where the object is; the pushers' room all
+    round, which the plan asked for, is not asked for again: they are beside the object and
+    go round it in view, as in the end game). Replanning from a pose
     a little off instead makes a new shortest path, which may begin with a switch back the
     way it came (Reeds-Shepp paths jump between shapes): one leg after another of a few
     centimetres, each a face switch, and no progress."""
@@ -331,7 +333,7 @@ def on_next_leg(m: Manoeuvre, H: np.ndarray, context: PlannerContext) -> bool:
     if near and m.leg.turn:
         return turn_fits(pose, float(m.leg.goal[2]), context.footprint,
                          plane_polygon(m.H_plan, context.workspace_px),
-                         context.plan_settings)
+                         context.plan_settings, room_all_round=False)
     return bool(near)
 
 

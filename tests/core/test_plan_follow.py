@@ -20,6 +20,7 @@ from pushviz_drake.core.manoeuvre import (
 )
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import TURN_ARC, Leg, Plan, PlanSettings, PushAxis
+from pushviz_drake.core.turn_planning import turn_fits
 from pushviz_drake.core.unicycle import pose_matrix
 
 AXIS = PushAxis(y=np.array([0.0, 1.0]), radius=0.5, reversible=True)
@@ -149,6 +150,14 @@ def test_the_next_leg_is_driven_as_planned_only_from_near_its_start():
     narrow = dataclasses.replace(context, workspace_px=np.array(
         [[-1.0, 0.6], [1.0, 0.6], [1.0, 1.4], [-1.0, 1.4]]))  # 0.8 m wide: no disc
     assert not on_next_leg(m, near, narrow)
+    # The turn's sweep fits, the pushers' room all round (which the plan asked for) not:
+    # they are beside the object already and go round it in view, so the turn starts
+    # (replanning instead sent random 200 scenario 0186 back and forth between two plans
+    # whose pivot the object never reached exactly).
+    snug = np.array([[-0.5, 0.4], [0.56, 0.4], [0.56, 1.6], [-0.5, 1.6]])
+    pose = np.array([0.03, 1.02, math.radians(5.0)])
+    assert not turn_fits(pose, math.pi, box, snug, context.plan_settings)
+    assert on_next_leg(m, near, dataclasses.replace(context, workspace_px=snug))
 
 
 def test_a_stall_of_the_first_leg_with_no_plan_from_there_goes_on_with_the_papers_leg():
