@@ -90,8 +90,13 @@ class PlanSettings:
     #: Legs shorter than this (m, travelled by G) are merged into their neighbours.
     min_leg: float = 0.08
     #: Length (m) of the straight push onto the target that ends every plan (where none
-    #: does, shorter ones are tried: ``FINAL_APPROACH_SHARES``).
+    #: does, shorter ones are tried: ``FINAL_APPROACH_SHARES``), unless a turn in place
+    #: lines the object up on it: then ``turned_approach``.
     final_approach: float = 0.3
+    #: Length (m) of the final push after a turn in place onto its line: the turn leaves G
+    #: a few millimetres off the line, which the law takes out over a short push; after a
+    #: curve the law needs ``final_approach`` to take out the pursuit's lateral error.
+    turned_approach: float = 0.1
     #: Seed of OMPL's sampler (set before each search, see :func:`_seed_ompl`).
     seed: int = 1
     #: Radius (m) of the disc about G a turn in place sweeps (the object and its robots,

@@ -10,12 +10,14 @@ table needs: the single-face turning radius (0.54 m for G of a 0.8 x 0.4 m box) 
 Reeds-Shepp paths between opposite headings longer than the table is wide.
 
 The search is over pivots on a grid of the workspace with the least room any turn needs (and
-the object's pose now, and the start of the final straight push, when a turn fits there):
-for each, the shortest Reeds-Shepp paths (:class:`~pushviz_drake.core.planning.CarSpace`)
-from the start to the pivot and from the pivot to the target's final approach, over a set of
-headings at the pivot, priced as :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices
-its paths (length plus ``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per
-radian).
+the object's pose now, and points on the lines of the final straight pushes, when a turn
+fits there): for each, the shortest Reeds-Shepp paths
+(:class:`~pushviz_drake.core.planning.CarSpace`) from the start to the pivot and from the
+pivot to the target's final approach, over a set of headings at the pivot, priced as
+:func:`~pushviz_drake.core.planning.plan_manoeuvre` prices its paths (length plus
+``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per radian). A turn on a
+final push's line lines the object up on it, so the push from there is ``turned_approach``
+long (0.1 m), not the ``final_approach`` (0.3 m) a curve into it needs.
 Candidates are checked cheapest first with the same validity test as every other path.
 """
 
@@ -56,7 +58,7 @@ PIVOT_CHECKS = 6
 #: Turns smaller than this (rad) are not worth the two face switches.
 MIN_TURN = math.radians(10.0)
 #: Points tried on each final push's line (``PIVOT_SPACING`` apart, see :func:`line_points`).
-LINE_POINTS = 12
+LINE_POINTS = 14
 #: Headings (rad) apart at which a turn's sweep is checked (a point 0.5 m from G bulges
 #: 0.08 mm outside the chord between two).
 SWEEP_STEP = math.radians(2.0)
@@ -259,11 +261,13 @@ def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goa
 
 def line_points(goal, axis: PushAxis, sign: int, workspace, settings: PlanSettings):
     """Final pushes onto ``goal`` along ``sign`` times ``axis`` from points ``PIVOT_SPACING``
-    apart, ``final_approach`` and more behind it, where a turn can end at the target's
-    heading (the turn body fits there so): a turn there leaves a straight push onto it."""
+    apart, ``turned_approach`` (at most ``final_approach``) and more behind it, where a turn
+    can end at the target's heading (the turn body fits there so): a turn there leaves the
+    object lined up on a straight push onto it."""
+    nearest = min(settings.turned_approach, settings.final_approach)
     out = []
     for k in range(LINE_POINTS):
-        final = final_approach(goal, axis, sign, settings.final_approach + k * PIVOT_SPACING)
+        final = final_approach(goal, axis, sign, nearest + k * PIVOT_SPACING)
         if sweep_clear(workspace, settings, final[0, :2], final[0, 2], final[0, 2]):
             out.append(final)
     return out
@@ -278,13 +282,22 @@ def _straight(a: np.ndarray, b: np.ndarray, yaw: float) -> np.ndarray:
 
 def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches):
     """The cheapest valid legs start -> pivot -> turn -> target found, or None."""
-    on_lines = [final[0, :2] for index, axis, sign, _ in approaches
-                for final in line_points(goal, axis, sign, workspace, settings)]
-    pivots = pivot_points(workspace, _reach(settings), extra=[[0.0, 0.0], *on_lines])
+    # Pivots on the final pushes' lines: a turn there lines the object up on the final push,
+    # which may then be short (``turned_approach``).
+    lined = [(index, axis, sign, final) for index, axis, sign, _ in approaches
+             for final in line_points(goal, axis, sign, workspace, settings)]
+    pivots = pivot_points(workspace, _reach(settings),
+                          extra=[[0.0, 0.0], *[a[3][0, :2] for a in lined]])
+    # A pivot a few centimetres from the start is reached by a wiggle (a short Reeds-Shepp
+    # path with cusps, merged into one leg that ends moving against its face: random 200
+    # scenario 0008 stalled on one); the pivot at the start itself covers it.
+    gap = np.hypot(pivots[:, 0], pivots[:, 1])
+    pivots = pivots[(gap < 1e-9) | (gap >= settings.min_leg)]
     if len(pivots) == 0:
         return None
-    headings = np.concatenate([np.linspace(-math.pi, math.pi, PIVOT_HEADINGS, endpoint=False),
-                               [0.0], [a[3][0, 2] for a in approaches]])
+    headings = _distinct(np.concatenate([
+        np.linspace(-math.pi, math.pi, PIVOT_HEADINGS, endpoint=False), [0.0],
+        [a[3][0, 2] for a in approaches]]))
     n_h = len(headings)
     # The pushers go round the object before and after the turn: room all round there.
     poses = np.column_stack([np.repeat(pivots, n_h, axis=0), np.tile(headings, len(pivots))])
@@ -317,6 +330,12 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
                 d = cars[index].distance(here[index], ends[m])
                 if d < out[i, j]:
                     out[i, j], out_choice[i, j] = d, m
+    for m, (_, _, _, final) in enumerate(lined, start=len(approaches)):
+        i = np.flatnonzero(np.hypot(*(pivots - final[0, :2]).T) < 1e-9)
+        j = np.flatnonzero(np.abs(wrap_angle(headings - final[0, 2])) < 1e-9)
+        if len(i) and len(j):
+            out[i[0], j[0]], out_choice[i[0], j[0]] = 0.0, m
+    approaches = approaches + lined
     dyaw = np.abs(wrap_angle(headings[None, :] - headings[:, None]))
     turn = np.where(dyaw >= MIN_TURN, TURN_ARC * dyaw + SWITCH_COST, np.inf)
     total = into[:, :, None] + turn[None, :, :] + out[:, None, :]
@@ -337,6 +356,16 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
         if best is None or cost < best[0]:
             best = (cost, legs)
     return None if best is None else best[1]
+
+
+def _distinct(angles) -> np.ndarray:
+    """``angles`` (rad) without repeats (the same heading twice would be the same candidate
+    twice, each using up one of ``PIVOT_CHECKS``)."""
+    out: list[float] = []
+    for a in angles:
+        if all(abs(float(wrap_angle(a - b))) > 1e-9 for b in out):
+            out.append(float(a))
+    return np.array(out)
 
 
 def _candidate(c, yaw_in, yaw_out, axis_in, approach, cars, start, checker, settings):

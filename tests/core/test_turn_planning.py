@@ -30,6 +30,8 @@ TURN_ROOM = turn_room_radius(BOX, pusher_radius=0.065)
 AXES = push_axes(BOX, lambda y: 0.68 if abs(y[1]) > 0.5 else 1.2)
 #: How near (m, rad) a plan's last pose must be to the goal.
 GOAL_TOL = 1e-6
+#: How near (m) a straight leg's length must be to the planned one.
+PATH_TOL = 1e-6
 
 
 def _settings(turns: bool) -> PlanSettings:
@@ -77,6 +79,25 @@ def test_a_turn_is_only_taken_when_it_is_cheaper():
     assert not any(leg.turn for leg in plan.legs)
     assert legs_cost(plan.legs) == pytest.approx(
         legs_cost(plan_manoeuvre(goal, BOX, TABLE, AXES, _settings(False)).legs))
+
+
+def test_a_turn_onto_the_final_push_line_leaves_a_short_final_push():
+    # A quarter turn on the spot: out by a short push, the turn, back onto the target along
+    # the line the turn lined the object up on; the final push is turned_approach long, not
+    # the final_approach a curve into it needs.
+    goal = np.array([0.0, 0.0, math.pi / 2])
+    settings = _settings(True)
+    plan = plan_with_turns(goal, BOX, TABLE, AXES, settings)
+    last, turn = plan.legs[-1], plan.legs[-2]
+    assert turn.turn and not last.turn
+    assert last.length == pytest.approx(settings.turned_approach, abs=PATH_TOL)
+    assert np.ptp(last.poses[:, 2]) == 0.0  # straight, at the target's heading
+    assert np.allclose(turn.goal, last.poses[0], atol=GOAL_TOL)
+    assert np.allclose(last.goal, goal, atol=GOAL_TOL)
+    # The same search with the long final push after turns too costs more.
+    long = plan_with_turns(goal, BOX, TABLE, AXES, dataclasses.replace(
+        settings, turned_approach=settings.final_approach))
+    assert legs_cost(plan.legs) < legs_cost(long.legs) - 0.1
 
 
 def test_a_table_too_small_for_the_disc_has_no_turn():
