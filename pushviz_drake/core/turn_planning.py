@@ -330,6 +330,7 @@ def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches
                 d = cars[index].distance(here[index], ends[m])
                 if d < out[i, j]:
                     out[i, j], out_choice[i, j] = d, m
+    # A pivot on a final push's line, at its heading: the way out is that push itself.
     for m, (_, _, _, final) in enumerate(lined, start=len(approaches)):
         i = np.flatnonzero(np.hypot(*(pivots - final[0, :2]).T) < 1e-9)
         j = np.flatnonzero(np.abs(wrap_angle(headings - final[0, 2])) < 1e-9)
