@@ -10,8 +10,8 @@ stalls the same way sooner (the weaker pusher's share falls below what moves it)
 
 What is left is small, and two primitives finish it:
 
-- a **turn in place** to the target's heading (:mod:`pushviz_drake.core.turning`: G moves a
-  few millimetres per radian), where what it sweeps fits and the yaw left is worth it (where
+- a **turn in place** to the target's heading (:mod:`pushviz_drake.core.turning`: G held on its
+  pivot), where what it sweeps fits and the yaw left is worth it (where
   it does not fit, a yaw left of more than a degree is the planner's again). The pushers'
   room all round, which a turn in a plan needs, is not asked for: they are beside the object
   already, and their way round it keeps in view (:mod:`pushviz_drake.core.approach`). With

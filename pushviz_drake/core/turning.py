@@ -11,7 +11,9 @@ body turning about G, so they stick (no sliding along the faces) and the object 
 about G; the floor's friction on a uniform-pressure footprint resists that turn with a pure
 moment, which the two pushes balance with equal and opposite normal forces, a couple (zero net
 force, so nothing pushes G aside). Where the robots lag or lead, each also steers back onto
-its contact position (gain ``k_track``). The achievable turning radius of G is zero; what a
+its contact position (gain ``k_track``). In the plant the couple does not hold G on its own
+(a turn by 52 deg moved it 3.3 cm), so both robots also add the velocity that takes G back
+to the pivot (:func:`pivot_velocity`). The achievable turning radius of G is zero; what a
 turn needs is room: the footprint swept about G and the robots beside it
 (:func:`turn_body`; the planner checks the sweep of each turn, not the whole disc).
 
@@ -48,6 +50,11 @@ K_TRACK = 1.0
 #: Fraction of the robots' speed cap the turn rate uses (the rest is for steering back onto
 #: the contacts, and for the robots' centres lying a radius beyond the pushing points).
 TURN_SPEED_FRACTION = 0.8
+#: Gain (1/s) and cap (m/s) of the velocity with which both turning robots take G back to
+#: the pivot (:func:`pivot_velocity`): the couple does not hold G there in the plant (a
+#: 52 deg turn of random 200 scenario 0002 moved it 3.3 cm, projected).
+K_PIVOT = 1.5
+PIVOT_SPEED = 0.02
 #: Gap (m) to its contact below which a turning robot is not driven towards the face.
 TURN_DEADBAND = 0.005
 
@@ -175,25 +182,39 @@ def turn_command(H: np.ndarray, H_goal: np.ndarray, selection: Selection, *,
     return turn_rate(error, max_rate=TURN_SPEED_FRACTION * max_speed / lever), error
 
 
+def pivot_velocity(H: np.ndarray, H_goal: np.ndarray, *, k_pivot: float = K_PIVOT,
+                   max_speed: float = PIVOT_SPEED) -> np.ndarray:
+    """The velocity (m/s, object frame) that takes G back to the turn's pivot, G of the goal
+    image ``H_goal`` (the rigid part of H^-1 H_goal, as the yaw error): ``k_pivot`` times
+    the offset, at most ``max_speed``."""
+    offset = rigid_pose(H, H_goal)[:2]
+    velocity = k_pivot * offset
+    speed = float(np.linalg.norm(velocity))
+    return velocity * (max_speed / speed) if speed > max_speed else velocity
+
+
 def turn_pusher_command(position, heading, contact, normal, omega: float, *, k_omega: float,
-                        max_speed: float, k_track: float = K_TRACK) -> tuple[float, float]:
+                        max_speed: float, k_track: float = K_TRACK,
+                        drift=(0.0, 0.0)) -> tuple[float, float]:
     """(v, omega_robot) of a differential-drive robot turning the object at ``omega`` (rad/s)
     about G from its ``contact`` position (its centre while touching the face whose inward
     normal is ``normal``); all vectors in the object frame O (m), ``heading`` a unit vector.
 
     Its wanted velocity is that of the body point at ``contact``, omega z x contact, plus
-    ``k_track`` times its offset from the contact (along the face, and into the face beyond
-    ``TURN_DEADBAND``, never away from it). The robot drives at that velocity's component
-    along its heading (forwards only, capped at ``max_speed``) and turns at omega (the wanted
-    direction is fixed in O, which turns at omega) plus ``k_omega`` times its heading error."""
+    ``drift`` (the velocity both robots give G, :func:`pivot_velocity`: the robot it points
+    into its face pushes harder, the other gives way), plus ``k_track`` times its offset from
+    the contact (along the face, and into the face beyond ``TURN_DEADBAND``, never away from
+    it). The robot drives at that velocity's component along its heading (forwards only,
+    capped at ``max_speed``) and turns at omega (the wanted direction is fixed in O, which
+    turns at omega) plus ``k_omega`` times its heading error."""
     contact = np.asarray(contact, dtype=float)
     normal = np.asarray(normal, dtype=float)
     heading = np.asarray(heading, dtype=float)
     offset = contact - np.asarray(position, dtype=float)
     into = float(offset @ normal)
     along = offset - into * normal
-    wanted = omega * np.array([-contact[1], contact[0]]) + k_track * (
-        along + max(into - TURN_DEADBAND, 0.0) * normal)
+    wanted = omega * np.array([-contact[1], contact[0]]) + np.asarray(drift, dtype=float) \
+        + k_track * (along + max(into - TURN_DEADBAND, 0.0) * normal)
     if float(np.linalg.norm(wanted)) < 1e-9:
         return 0.0, 0.0
     v = float(np.clip(wanted @ heading, 0.0, max_speed))

@@ -17,7 +17,7 @@ from pushviz_drake.core.homography import apply_homography, invert_homography, u
 from pushviz_drake.core.polygon import image_workspace
 from pushviz_drake.core.push_phases import provisional_role, targets_by_pusher
 from pushviz_drake.core.pusher_kinematics import heading_error, unicycle_commands
-from pushviz_drake.core.turning import turn_pusher_command
+from pushviz_drake.core.turning import pivot_velocity, turn_pusher_command
 from pushviz_drake.perception.features import ImageFeatures
 from pushviz_drake.systems.memo import declare_memo, memoized
 from pushviz_drake.systems.push_phases import PushPhaseAdapter, PushPhaseParams
@@ -305,12 +305,15 @@ class KheperaPusherAdapter(PushPhaseAdapter):
         if not servo.active or servo.converged:
             return PusherCommands()
         p = self._params
+        goal = self._selection.Eval(context).goal
+        drift = (np.zeros(2) if goal is None
+                 else pivot_velocity(features.object_homography, goal))
         v, omega = [0.0, 0.0], [0.0, 0.0]
         for _, robot, position, heading, contact, normal in self._contacts(
                 features, selection, role):
             v[robot], omega[robot] = turn_pusher_command(
                 position, heading, contact, normal, servo.command.omega, k_omega=p.k_omega,
-                max_speed=p.max_speed)
+                max_speed=p.max_speed, drift=drift)
         return PusherCommands(tuple(v), tuple(omega), (False, False))
 
     def _contacts(self, features: ImageFeatures, selection, role: int):

@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 
 from pushviz_drake.core.turning import (
+    K_PIVOT,
+    PIVOT_SPEED,
     TURN_CLEARANCE,
     TURN_EDGE_MARGIN,
     TURN_SPEED_FRACTION,
+    pivot_velocity,
     turn_body,
     turn_command,
     turn_points,
@@ -131,3 +134,32 @@ def test_the_turn_body_is_the_corners_and_the_robots_centres_a_clearance_farther
     assert turn_room_radius(BOX, pusher_radius=RADIUS) == pytest.approx(reach.max())
     assert turn_body(np.array([[0.0, 0.3], [-0.3, -0.2], [0.3, -0.2]]),
                      pusher_radius=RADIUS).shape == (0, 2)
+
+
+def test_the_pivot_velocity_takes_g_back_to_the_pivot_at_a_capped_speed():
+    # G 1 cm along the object's x axis past the pivot, the object turned 40 deg in the image:
+    # the velocity points back along -x of the object's own frame, k_pivot times the offset.
+    H_goal = pose_matrix((0.5, 0.2, math.radians(40.0)))
+    H = H_goal @ pose_matrix((0.01, 0.0, math.radians(-5.0)))
+    velocity = pivot_velocity(H, H_goal)
+    back = np.array([-math.cos(math.radians(5.0)), -math.sin(math.radians(5.0))])
+    np.testing.assert_allclose(velocity, K_PIVOT * 0.01 * back, atol=1e-12)
+    # 20 cm off: capped.
+    far = pivot_velocity(H_goal @ pose_matrix((0.2, 0.0, 0.0)), H_goal)
+    assert float(np.linalg.norm(far)) == pytest.approx(PIVOT_SPEED)
+
+
+def test_the_pivot_velocity_speeds_up_the_robot_it_points_at_and_slows_the_other():
+    # Both robots on their contacts (+-0.3, -+0.2 of the box), turning at 0.1 rad/s; G is to
+    # be moved along +y: the robot pushing the face at y = -0.2 (inward normal +y) drives
+    # faster into it, the one on the opposite face gives way.
+    drift = np.array([0.0, 0.005])
+    for contact, normal, sign in (((0.3, -0.265), (0.0, 1.0), 1.0),
+                                  ((-0.3, 0.265), (0.0, -1.0), -1.0)):
+        contact, normal = np.array(contact), np.array(normal)
+        heading = normal
+        plain, _ = turn_pusher_command(contact, heading, contact, normal, 0.1, k_omega=2.0,
+                                       max_speed=0.1)
+        moved, _ = turn_pusher_command(contact, heading, contact, normal, 0.1, k_omega=2.0,
+                                       max_speed=0.1, drift=drift)
+        assert moved - plain == pytest.approx(sign * 0.005)
