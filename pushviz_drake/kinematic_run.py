@@ -214,6 +214,7 @@ def _auto_run(scenario, footprint, features, start, target, first):
     from pushviz_drake.core.push_phases import after_stall  # noqa: PLC0415
     from pushviz_drake.core.selection import image_state_for  # noqa: PLC0415
     from pushviz_drake.core.stall import stall_step  # noqa: PLC0415
+    from pushviz_drake.core.turning import stop_phi_tolerance  # noqa: PLC0415
     from pushviz_drake.core.unicycle import unicycle_arc  # noqa: PLC0415
     from pushviz_drake.robots import robot_kind  # noqa: PLC0415
     from pushviz_drake.station import table_outline_px  # noqa: PLC0415
@@ -271,8 +272,9 @@ def _auto_run(scenario, footprint, features, start, target, first):
         state, _, _ = image_state_for(H, H_goal, selection.y_O, selection.reference)
         command = object_command(selection, H, H_goal, state, servo)
         rows.append((t, pose.copy(), selection, state, command.v, command.omega, leg))
-        if final and goal is None and state.rho_bar < k.rho_tolerance_px and \
-                abs(state.phi_bar) < math.radians(k.phi_tolerance_deg):
+        if final and (goal is None or selection.turn) and state.rho_bar < k.rho_tolerance_px \
+                and abs(state.phi_bar) < stop_phi_tolerance(selection,
+                                                             math.radians(k.phi_tolerance_deg)):
             termination = "converged"
             break
         # The adapters' stall test on the same value (the path left along a leg, else V).

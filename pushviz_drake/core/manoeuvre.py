@@ -28,6 +28,7 @@ from pushviz_drake.core.end_game import end_game_legs
 from pushviz_drake.core.homography import apply_homography, map_direction
 from pushviz_drake.core.plan_follow import FollowSettings, Progress, follow_step
 from pushviz_drake.core.planning import (
+    TURN_ARC,
     Leg,
     NoPlanError,
     Plan,
@@ -41,6 +42,7 @@ from pushviz_drake.core.planning import (
 )
 from pushviz_drake.core.turn_planning import MIN_TURN, plan_with_turns, turn_fits
 from pushviz_drake.core.turning import turn_selection
+from pushviz_drake.core.unicycle import pose_matrix
 
 
 @dataclass(frozen=True)
@@ -197,10 +199,19 @@ def goal_for(state: Manoeuvre, H_now: np.ndarray, H_target: np.ndarray,
     if state.paper_leg:
         return state, H_target, "follow"
     pose = rigid_pose(state.H_plan, H_now)
+    last_turn = bool(state.leg.turn) and state.final
+    if last_turn:
+        # A last turn turns onto the target image itself: its goal pose seen through H_plan
+        # can be a tenth of a degree off it (in the plant, a half turn's), and the servo
+        # would stop on the one while the turn ends on the other.
+        pose = rigid_pose(np.eye(3), pose_matrix(state.leg.goal)
+                          @ pose_matrix(rigid_pose(H_target, H_now)))
     step = follow_step(state.plan, state.progress, pose, settings)
     state = dataclasses.replace(state, progress=step.progress)
     if step.event == "leg done" or step.goal is None:
         return state, H_target, step.event
+    if last_turn:  # the target image as a fixed goal (a copy: not homing on it with M)
+        return state, np.array(H_target, dtype=float), step.event
     if state.leg.turn:
         return state, goal_homography(state.H_plan, step.goal), step.event
     carrot = pursuit_pose(pose, step.goal, state.leg.direction(state.plan.axes))
@@ -371,11 +382,23 @@ def _leg_step(context, select, m: Manoeuvre, H, H_t, t, *, new_face: bool,
 #: by the fraction ``stall_decrease`` is then STALL_LENGTH * -ln(1 - stall_decrease) of path
 #: (2 cm for 0.05) whatever is left.
 STALL_LENGTH = 0.4
+#: Yaw (rad) added to a turn's stall value: a turn that has settled to a twentieth of it
+#: stalls (one made exactly, as in the kinematic mode, settles exponentially and would
+#: never), so that a last turn, which is never done, ends where the servo has not stopped
+#: on the target: G farther off than its tolerance, which the end game takes out.
+TURN_STALL_FLOOR = math.radians(0.2)
 
 
 def stall_value(m: Manoeuvre, homing: bool) -> float | None:
     """The stall test's value of the path left on the leg; None while homing on the target
-    or on the paper's single leg (the servo's Lyapunov value then serves)."""
+    or on the paper's single leg (the servo's Lyapunov value then serves). A turn in place
+    gives the arc left itself (``TURN_ARC`` times the yaw left) and ``TURN_STALL_FLOOR``: its
+    turn rate is proportional to the yaw left (:data:`~pushviz_drake.core.turning.K_TURN`),
+    so the yaw falls by the same fraction in each window until the turn settles, where the
+    exponential of a push leg would flatten to a stall in the last degrees."""
     if homing or m.paper_leg or m.plan is None:
         return None
-    return math.exp(max(m.leg.length - m.progress.arc, 0.0) / STALL_LENGTH)
+    left = max(m.leg.length - m.progress.arc, 0.0)
+    if m.leg.turn:
+        return left + TURN_ARC * TURN_STALL_FLOOR
+    return math.exp(left / STALL_LENGTH)

@@ -9,7 +9,10 @@ passed the end (within ``leg_tolerance``, looser than the scenario's final toler
 ``drift_distance`` of it); the last leg ends at the target image itself. When the object
 is farther than ``drift_distance`` or ``drift_angle`` from the leg's path, the plan is made
 again from the current image. A turn in place aims at its end pose and is done when the yaw is
-within ``turn_tolerance`` of it.
+within ``turn_tolerance`` of it. A plan may end with a turn on the target: the leg into it
+ends at the target's position (``last_pivot_tolerance``), and the turn lasts until the servo
+stops, or until it stalls, G off by more than the servo's tolerance, which the end game then
+takes out (:mod:`pushviz_drake.core.end_game`).
 
 Poses are in the plan frame P (:mod:`pushviz_drake.core.planning`), measured through the
 object's homography only.
@@ -44,6 +47,9 @@ class FollowSettings:
     #: is left).
     turn_tolerance: float = math.radians(2.0)
     final_turn_tolerance: float = math.radians(0.5)
+    #: The leg into a turn that ends the plan ends this far (m) before its end, not
+    #: ``leg_tolerance``: no push after the turn takes out what G falls short.
+    last_pivot_tolerance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -81,11 +87,19 @@ def follow_step(plan: Plan, progress: Progress, pose: np.ndarray,
                 settings: FollowSettings) -> FollowStep:
     """The goal for this frame and the event, from the object's pose now (in P)."""
     leg = plan.legs[progress.leg]
+    n = len(plan.legs)
     if leg.turn:
-        last = progress.leg == len(plan.legs) - 2
-        return _turn_step(leg, progress, pose, settings.final_turn_tolerance if last
-                          else settings.turn_tolerance, settings.drift_distance)
-    last = progress.leg == len(plan.legs) - 1
+        # A last turn is never done: it holds the target's heading until the servo stops on
+        # the target, or until the stall test ends it (G farther off than the servo's
+        # tolerance: the end game's straight leg follows).
+        tolerance = (0.0 if progress.leg == n - 1
+                     else settings.final_turn_tolerance if progress.leg == n - 2
+                     else settings.turn_tolerance)
+        return _turn_step(leg, progress, pose, tolerance, settings.drift_distance)
+    last = progress.leg == n - 1
+    # The leg into a last turn ends at the target's position itself.
+    into_last_turn = progress.leg == n - 2 and bool(plan.legs[-1].turn)
+    end_tolerance = settings.last_pivot_tolerance if into_last_turn else settings.leg_tolerance
     index, d_pos, d_yaw = nearest_on_leg(leg, pose, progress.arc, settings.heading_weight)
     arc = max(progress.arc, float(leg.arc[index]))
     new = Progress(progress.leg, arc)
@@ -93,7 +107,7 @@ def follow_step(plan: Plan, progress: Progress, pose: np.ndarray,
     carrot = arc + settings.lookahead
     tangent = end_tangent(leg)
     to_end = math.hypot(*(pose[:2] - end[:2]))
-    passed = float((pose[:2] - end[:2]) @ tangent) >= -settings.leg_tolerance
+    passed = float((pose[:2] - end[:2]) @ tangent) >= -end_tolerance
     if last and (to_end < settings.home_distance or passed):
         return FollowStep(new, None, "follow")  # homing on the target: the paper's law
     if not last and passed and to_end < settings.drift_distance:
@@ -121,7 +135,7 @@ def end_tangent(leg) -> np.ndarray:
 def _turn_step(leg, progress: Progress, pose: np.ndarray, tolerance: float,
                drift_distance: float) -> FollowStep:
     """Following a turn in place: its goal is its end pose; it is done within ``tolerance`` of
-    the goal's yaw (a turn is never the last leg) and drifts when G has moved
+    the goal's yaw (0 for a last turn: never) and drifts when G has moved
     ``drift_distance`` off the pivot."""
     error = abs(float(wrap_angle(leg.goal[2] - pose[2])))
     arc = max(progress.arc, leg.length - TURN_ARC * error)

@@ -17,7 +17,8 @@ pivot to the target's final approach, over a set of headings at the pivot, price
 :func:`~pushviz_drake.core.planning.plan_manoeuvre` prices its paths (length plus
 ``SWITCH_COST`` per face switch, a turn's length being ``TURN_ARC`` per radian). A turn on a
 final push's line lines the object up on it, so the push from there is ``turned_approach``
-long (0.1 m), not the ``final_approach`` (0.3 m) a curve into it needs.
+long (0.1 m), not the ``final_approach`` (0.3 m) a curve into it needs. A turn on the
+target itself ends a plan with no push after it (:func:`_turn_last`).
 Candidates are checked cheapest first with the same validity test as every other path.
 """
 
@@ -57,6 +58,14 @@ PIVOT_TRIES = 150
 PIVOT_CHECKS = 6
 #: Turns smaller than this (rad) are not worth the two face switches.
 MIN_TURN = math.radians(10.0)
+#: A turn that ends the plan on the target may be as small as this (rad): it costs one face
+#: switch, not two, and no push after it has to take out the yaw.
+MIN_LAST_TURN = math.radians(2.0)
+#: The straight push between two turns may be as short as this (m) where the second turn
+#: ends the plan on the target: that push ends at the target's position, within
+#: ``FollowSettings.last_pivot_tolerance`` (a task a few centimetres from its target with a
+#: half turn to make is two turns and a short push).
+LAST_PUSH = 0.02
 #: Points tried on each final push's line (``PIVOT_SPACING`` apart, see :func:`line_points`).
 LINE_POINTS = 14
 #: Headings (rad) apart at which a turn's sweep is checked (a point 0.5 m from G bulges
@@ -234,28 +243,32 @@ def _two_turns(checker, workspace, axes, settings: PlanSettings, approaches, goa
     push straight onto the target: the cheapest such plan whose parts all fit, or None. Needs
     both turns' sweeps clear (:func:`sweep_clear`)."""
     best = None
-    for b_index, b_axis, b_sign, _ in approaches:
-        for final in line_points(goal, b_axis, b_sign, workspace, settings):
-            c = final[0]
-            if math.hypot(c[0], c[1]) < settings.min_leg:
-                continue
-            bearing = math.atan2(c[1], c[0])
-            for index, axis in enumerate(axes):
-                for sign in (1, -1) if axis.reversible else (1,):
-                    yaw = float(wrap_angle(bearing - axis.angle - (0.0 if sign > 0 else math.pi)))
-                    if abs(yaw) < MIN_TURN or abs(float(wrap_angle(c[2] - yaw))) < MIN_TURN:
-                        continue
-                    line = _straight(np.zeros(3), c[:2], yaw)
-                    if not (sweep_clear(workspace, settings, (0.0, 0.0), 0.0, yaw)
-                            and sweep_clear(workspace, settings, c[:2], yaw, c[2])
-                            and np.all(checker.room_all_round(np.array([line[0], line[-1], c])))
-                            and checker.path_valid(line, axis)
-                            and checker.path_valid(final, b_axis)):
-                        continue
-                    legs = [Leg.turning(np.zeros(3), yaw), Leg.along(index, sign > 0, line),
-                            Leg.turning(line[-1], c[2]), Leg.along(b_index, b_sign > 0, final)]
-                    if best is None or legs_cost(legs) < legs_cost(best):
-                        best = legs
+    ends = [(b_index, b_axis, b_sign, final) for b_index, b_axis, b_sign, _ in approaches
+            for final in line_points(goal, b_axis, b_sign, workspace, settings)]
+    for b_index, b_axis, b_sign, final in ends + _turn_last(goal):
+        c = final[0]
+        if math.hypot(c[0], c[1]) < (settings.min_leg if b_index is not None else LAST_PUSH):
+            continue
+        bearing = math.atan2(c[1], c[0])
+        for index, axis in enumerate(axes):
+            for sign in (1, -1) if axis.reversible else (1,):
+                yaw = float(wrap_angle(bearing - axis.angle - (0.0 if sign > 0 else math.pi)))
+                last = MIN_LAST_TURN if b_index is None else MIN_TURN
+                if abs(yaw) < MIN_TURN or abs(float(wrap_angle(c[2] - yaw))) < last:
+                    continue
+                line = _straight(np.zeros(3), c[:2], yaw)
+                if not (sweep_clear(workspace, settings, (0.0, 0.0), 0.0, yaw)
+                        and sweep_clear(workspace, settings, c[:2], yaw, c[2])
+                        and np.all(checker.room_all_round(np.array([line[0], line[-1], c])))
+                        and checker.path_valid(line, axis)
+                        and (b_index is None or checker.path_valid(final, b_axis))):
+                    continue
+                legs = [Leg.turning(np.zeros(3), yaw), Leg.along(index, sign > 0, line),
+                        Leg.turning(line[-1], c[2])]
+                if b_index is not None:
+                    legs.append(Leg.along(b_index, b_sign > 0, final))
+                if best is None or legs_cost(legs) < legs_cost(best):
+                    best = legs
     return best
 
 
@@ -273,6 +286,15 @@ def line_points(goal, axis: PushAxis, sign: int, workspace, settings: PlanSettin
     return out
 
 
+def _turn_last(goal) -> list:
+    """The approach that ends a plan with a turn in place on the target itself, as the
+    (axis, ..., final poses) entries of the other approaches: no axis, the goal's pose alone.
+    The turn leaves G a few millimetres from the target, which the servo's tolerance or the
+    end game's straight leg takes (:mod:`~pushviz_drake.core.end_game`): no final push, whose
+    lateral offset from the target's line costs path on a short task."""
+    return [(None, None, 0, np.asarray(goal, dtype=float)[None, :].copy())]
+
+
 def _straight(a: np.ndarray, b: np.ndarray, yaw: float) -> np.ndarray:
     """Poses (K, 3) from position ``a`` to ``b`` at heading ``yaw``, ``PATH_STEP`` apart."""
     n = max(2, int(math.ceil(math.hypot(*(b - a[:2])) / PATH_STEP)) + 1)
@@ -283,9 +305,11 @@ def _straight(a: np.ndarray, b: np.ndarray, yaw: float) -> np.ndarray:
 def _one_turn(goal, checker, workspace, axes, settings: PlanSettings, approaches):
     """The cheapest valid legs start -> pivot -> turn -> target found, or None."""
     # Pivots on the final pushes' lines: a turn there lines the object up on the final push,
-    # which may then be short (``turned_approach``).
+    # which may then be short (``turned_approach``); and the target itself, where a last turn
+    # ends the plan (no push after it: :func:`_turn_last`).
     lined = [(index, axis, sign, final) for index, axis, sign, _ in approaches
              for final in line_points(goal, axis, sign, workspace, settings)]
+    lined += _turn_last(goal)
     pivots = pivot_points(workspace, _reach(settings),
                           extra=[[0.0, 0.0], *[a[3][0, :2] for a in lined]])
     # A pivot a few centimetres from the start is reached by a wiggle (a short Reeds-Shepp
@@ -384,6 +408,8 @@ def _candidate(c, yaw_in, yaw_out, axis_in, approach, cars, start, checker, sett
         legs += _legs(poses, int(axis_in), car.axis, settings.min_leg)
     legs.append(Leg.turning(inside, yaw_out))
     index, axis, _, final = approach
+    if index is None:  # the turn ends the plan, on the target
+        return legs
     car = cars[index]
     poses = np.vstack([car.sample([car.state(outside), car.state(final[0])]), final[1:]])
     if not checker.path_valid(poses, axis):

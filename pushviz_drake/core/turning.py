@@ -45,6 +45,10 @@ TURN_EDGE_MARGIN = 0.08
 TURN_CLEARANCE = 0.02
 #: Gain (1/s) of the turn rate on the yaw error, before the speed cap.
 K_TURN = 1.0
+#: A turn in place that ends a plan stops the servo only once |phi_bar| is below this (rad)
+#: as well as its own tolerance: a last push, which the paper's law homes on the target,
+#: ends with the yaw a few hundredths of a degree off, and so does a last turn.
+LAST_TURN_PHI = math.radians(0.05)
 #: Gain (1/s) with which a turning robot steers back onto its contact position.
 K_TRACK = 1.0
 #: Fraction of the robots' speed cap the turn rate uses (the rest is for steering back onto
@@ -136,6 +140,12 @@ def turn_selection(H: np.ndarray, H_goal: np.ndarray, footprint: np.ndarray, sen
     state, _, _ = image_state_for(H, H_goal, y_O)
     return Selection(y_O=y_O, push=push, normal_L=points.n1, normal_R=points.n2, state=state,
                      alpha_optimal=nan, feasible=True, searched=False, turn=int(sense))
+
+
+def stop_phi_tolerance(selection: Selection, phi_tolerance: float) -> float:
+    """The |phi_bar| (rad) below which the servo stops on ``selection`` in the last leg:
+    ``phi_tolerance``, or at most ``LAST_TURN_PHI`` on a turn in place."""
+    return min(phi_tolerance, LAST_TURN_PHI) if selection.turn else phi_tolerance
 
 
 def turn_body(footprint: np.ndarray, *, pusher_radius: float) -> np.ndarray:

@@ -29,7 +29,13 @@ from pushviz_drake.core.selection import (
     servo_geometry,
     turning_radius_of,
 )
-from pushviz_drake.core.turning import K_TURN, turn_body, turn_command, turn_room_radius
+from pushviz_drake.core.turning import (
+    K_TURN,
+    stop_phi_tolerance,
+    turn_body,
+    turn_command,
+    turn_room_radius,
+)
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.core.values import SharedValue
 from pushviz_drake.perception.features import ImageFeatures
@@ -532,8 +538,10 @@ class VisualServoController(LeafSystem):
         rho = np.append(values[2:2 + k], s.rho_bar)[1:]
         phi = np.append(values[2 + k:], abs(s.phi_bar))[1:]
         count = min(values[1] + 1.0, k)
+        phi_tolerance = stop_phi_tolerance(self._selection.Eval(context).selection,
+                                           self._phi_tolerance)
         done = (count >= k and float(np.mean(rho)) < self._rho_tolerance
-                and float(np.mean(phi)) < self._phi_tolerance)
+                and float(np.mean(phi)) < phi_tolerance)
         state.SetFromVector(np.concatenate([[float(done), count], rho, phi]))
 
     def _calc_servo(self, context, output):

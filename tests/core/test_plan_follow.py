@@ -194,3 +194,71 @@ def test_a_stall_of_the_first_leg_with_no_plan_from_there_goes_on_with_the_paper
                         H_t, 0.0, stall=False, current_y=None, homing_ready=False,
                         max_replans=8)
     assert refused.action == "infeasible"
+
+
+@dataclasses.dataclass(frozen=True)
+class _Choice:
+    """What the adapters' selection needs for a straight leg in these tests."""
+
+    y_O: np.ndarray
+    feasible: bool = True
+    turn: int = 0
+    reference: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
+    sliding_radius: float = 0.0
+
+
+def test_a_plan_ending_with_a_turn_on_the_target_holds_it_until_the_end_game():
+    # Push 1 m along +y onto the target's position, turn there by a quarter turn. The push
+    # ends at its end (no push after the turn takes out what it falls short); the turn is
+    # never done: it holds the target's heading until the servo stops on the target, or
+    # until it stalls with G farther off than the servo's tolerance, which the end game's
+    # straight leg takes out.
+    turn = Leg.turning(np.array([0.0, 1.0, 0.0]), math.pi / 2)
+    plan = _plan(_straight_leg(1.0), turn)
+    short = np.array([0.0, 1.0 - 0.5 * SETTINGS.leg_tolerance, 0.0])
+    assert follow_step(plan, Progress(0, 0.9), short, SETTINGS).event == "follow"
+    at_end = follow_step(plan, Progress(0, 0.9), np.array([0.0, 1.001, 0.0]), SETTINGS)
+    assert at_end.event == "leg done" and at_end.progress == Progress(1, 0.0)
+    there = np.array([0.004, 1.0, math.pi / 2])
+    held = follow_step(plan, Progress(1, 0.0), there, SETTINGS)
+    assert held.event == "follow" and held.progress.leg == 1
+    # The stall there (plan frame = the image, a metric image for the test).
+    box = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
+    table = np.array([[-1.5, -1.0], [1.5, -1.0], [1.5, 2.5], [-1.5, 2.5]])
+    context = PlannerContext(footprint=box, workspace_px=table, radius_of=lambda y: 0.5,
+                             plan_settings=PlanSettings(room=0.115, turn_room=0.47),
+                             follow_settings=SETTINGS)
+    m = Manoeuvre(plan=plan, H_plan=np.eye(3), progress=Progress(1, 0.0))
+    H_t = pose_matrix(turn.goal)
+    step = auto_step(context, lambda H, H_goal, only: _Choice(y_O=np.asarray(only)), m,
+                     pose_matrix(there), H_t, 50.0, stall=True, current_y=None,
+                     homing_ready=False, max_replans=8)
+    assert step.action == "leg" and step.new_face
+    after = step.manoeuvre
+    assert after.replans == 1 and len(after.plan.legs) == 1 and not after.leg.turn
+    assert after.final  # the end game's leg homes on the target itself
+    # 4 mm off along the table's x, which is -y of the object turned a quarter turn.
+    np.testing.assert_allclose(after.plan.goal[:2], [0.0, 0.004], atol=1e-4)
+
+
+def test_the_stall_value_of_a_turn_falls_with_the_yaw_left_until_it_settles():
+    # The turn rate is proportional to the yaw left: the same fraction falls in every
+    # window while degrees are left; a turn settled to a small fraction of the floor
+    # (exponentially, as the kinematic mode makes it) falls by less than the stall test's
+    # 5 % over a window of 4 s and stalls, so that a last turn, never done, ends.
+    plan = _plan(Leg.turning(np.zeros(3), math.pi / 2), _straight_leg(0.5))
+
+    def value(yaw_left):
+        arc = TURN_ARC * (math.pi / 2 - math.radians(yaw_left))
+        return stall_value(Manoeuvre(plan=plan, progress=Progress(0, arc)), False)
+
+    assert 1.0 - value(2.0 * math.exp(-4.0)) / value(2.0) > 0.5  # degrees left: no stall
+    assert 1.0 - value(0.005 * math.exp(-4.0)) / value(0.005) < 0.05  # settled: a stall
+
+
+def test_the_servo_stops_a_turn_only_within_the_last_turns_tolerance():
+    from pushviz_drake.core.turning import LAST_TURN_PHI, stop_phi_tolerance  # noqa: PLC0415
+
+    tolerance = math.radians(0.7)
+    assert stop_phi_tolerance(_Choice(y_O=np.zeros(2), turn=1), tolerance) == LAST_TURN_PHI
+    assert stop_phi_tolerance(_Choice(y_O=np.zeros(2)), tolerance) == tolerance

@@ -19,7 +19,12 @@ from pushviz_drake.core.planning import (
     plan_manoeuvre,
     push_axes,
 )
-from pushviz_drake.core.turn_planning import pivot_points, plan_with_turns, sweep_clear
+from pushviz_drake.core.turn_planning import (
+    pivot_points,
+    plan_with_turns,
+    sweep_clear,
+    turn_fits,
+)
 from pushviz_drake.core.turning import turn_body, turn_room_radius
 
 BOX = np.array([[-0.4, -0.2], [0.4, -0.2], [0.4, 0.2], [-0.4, 0.2]])
@@ -69,7 +74,8 @@ def test_a_half_turn_on_the_spot_needs_the_turn_and_stays_inside():
     checker = make_checker(BOX, TABLE, ROOM, np.zeros(3), goal)
     for leg in plan.legs:
         assert np.max(checker.violations(leg.poses)) <= 1e-9
-    assert not plan.legs[-1].turn  # the last leg is the straight push onto the target
+    # The turn on the spot is the whole plan: it ends on the target, no push after it.
+    assert len(plan.legs) == 1
 
 
 def test_a_turn_is_only_taken_when_it_is_cheaper():
@@ -82,12 +88,16 @@ def test_a_turn_is_only_taken_when_it_is_cheaper():
 
 
 def test_a_turn_onto_the_final_push_line_leaves_a_short_final_push():
-    # A quarter turn on the spot: out by a short push, the turn, back onto the target along
-    # the line the turn lined the object up on; the final push is turned_approach long, not
-    # the final_approach a curve into it needs.
-    goal = np.array([0.0, 0.0, math.pi / 2])
+    # A quarter turn with the target 0.1 m from the start and 0.4 m from the table's long
+    # edge, where no turn fits (the start, 0.5 m from it, has room): the turn at the start
+    # lines the object up on a final push onto the target, turned_approach long, not the
+    # final_approach a curve into it needs.
+    start = np.array([-0.3, 0.2])
+    table = TABLE - start
+    goal = np.array([0.0, 0.1, -math.pi / 2])
     settings = _settings(True)
-    plan = plan_with_turns(goal, BOX, TABLE, AXES, settings)
+    assert not turn_fits(goal, goal[2], BOX, table, settings)
+    plan = plan_with_turns(goal, BOX, table, AXES, settings)
     last, turn = plan.legs[-1], plan.legs[-2]
     assert turn.turn and not last.turn
     assert last.length == pytest.approx(settings.turned_approach, abs=PATH_TOL)
@@ -95,9 +105,31 @@ def test_a_turn_onto_the_final_push_line_leaves_a_short_final_push():
     assert np.allclose(turn.goal, last.poses[0], atol=GOAL_TOL)
     assert np.allclose(last.goal, goal, atol=GOAL_TOL)
     # The same search with the long final push after turns too costs more.
-    long = plan_with_turns(goal, BOX, TABLE, AXES, dataclasses.replace(
+    long = plan_with_turns(goal, BOX, table, AXES, dataclasses.replace(
         settings, turned_approach=settings.final_approach))
     assert legs_cost(plan.legs) < legs_cost(long.legs) - 0.1
+
+
+def test_a_near_target_half_a_turn_round_is_two_turns_and_the_straight_push_between():
+    # 6 cm and 143 deg from the start at the table's centre: turn towards the target, push
+    # straight onto its position, turn there to its heading. G travels the shift and no more
+    # (a final push onto the target would add its offset from the target's line), and the
+    # last turn ends the plan on the target.
+    goal = np.array([0.05, 0.03, 2.5])
+    plan = plan_with_turns(goal, BOX, TABLE, AXES, _settings(True))
+    assert [bool(leg.turn) for leg in plan.legs] == [True, False, True]
+    first, push, last = plan.legs
+    assert np.all(np.ptp(first.poses[:, :2], axis=0) == 0.0)
+    assert np.all(np.ptp(last.poses[:, :2], axis=0) == 0.0)
+    assert np.ptp(push.poses[:, 2]) == 0.0  # straight, at the heading the first turn left
+    assert push.length == pytest.approx(math.hypot(*goal[:2]), abs=PATH_TOL)
+    assert np.allclose(last.poses[0, :2], goal[:2], atol=GOAL_TOL)
+    assert abs(wrap_angle(last.goal[2] - goal[2])) < GOAL_TOL
+    # The motion direction of the push points from the start at the target.
+    y = push.direction(plan.axes)
+    c, s = math.cos(push.poses[0, 2]), math.sin(push.poses[0, 2])
+    moving = np.array([c * y[0] - s * y[1], s * y[0] + c * y[1]])
+    assert float(moving @ goal[:2]) == pytest.approx(math.hypot(*goal[:2]), abs=PATH_TOL)
 
 
 def test_a_table_too_small_for_the_disc_has_no_turn():

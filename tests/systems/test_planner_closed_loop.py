@@ -26,12 +26,13 @@ NOT_MOVED_M = 1e-3
 #: The planned task below parks within the scenario's success tolerances by this time (s;
 #: measured: 167 s).
 PLANNED_DURATION = 300.0
-#: The half turn in place parks by this time (s; measured: 135 s), G staying this near (m) to
-#: its start while the object turns, which ends this near (deg) to the planned turn, and
-#: turns the object in place by at least this much (deg) of the half turn.
+#: The half turn in place parks by this time (s; measured: 36 s), G staying this near (m) to
+#: its start while the object turns, which ends this near (deg) to the target's heading
+#: (the servo's stop in a turn: |phi_bar| below 0.05 deg), a turn planned by at least this
+#: much (deg) of the half turn.
 HALF_TURN_DURATION = 200.0
-TURN_DRIFT_M = 0.03
-TURN_END_DEG = 3.0
+TURN_DRIFT_M = 0.01
+TURN_END_DEG = 0.1
 TURN_SHARE_DEG = 120.0
 
 
@@ -60,8 +61,8 @@ def test_the_paper_task_under_auto_is_the_paper_single_leg():
 @pytest.mark.slow
 def test_a_target_half_a_turn_behind_parks_by_a_turn_in_place():
     # The box at the table's centre, its target the same place turned 180 deg: the robots on
-    # opposite faces turn it about G by most of that, and pushes (a face switch between
-    # them) bring it onto the target.
+    # opposite faces turn it about G, holding G on the pivot, and the servo stops in the
+    # turn, on the target. The turn is the whole plan.
     scenario = _fig12()
     scenario.controller.planner = "auto"
     scenario.duration = HALF_TURN_DURATION
@@ -70,20 +71,14 @@ def test_a_target_half_a_turn_behind_parks_by_a_turn_in_place():
     result = run_scenario(scenario)
     m = result.metrics
     assert m["success"], (m["termination"], m["final_position_error_m"], m["final_yaw_error_deg"])
+    assert m["termination"] == "converged"
     records = result.manoeuvre.legs
-    turns = [k for k, r in enumerate(records) if r.turn]
-    assert len(turns) == 1 and turns[0] < len(records) - 1  # one turn, a push after it
-    # While the object turns (until the next leg starts), G stays near the pivot.
-    k = turns[0]
-    during = ((result.times >= records[k].start_time)
-              & (result.times < records[k + 1].start_time))
-    poses = result.object_poses[during]
-    drift = np.hypot(*(poses[:, :2] - poses[0, :2]).T)
+    assert len(records) == 1 and records[0].turn
+    assert math.degrees(records[0].length / TURN_ARC) > TURN_SHARE_DEG
+    # G stays near the pivot all the while; the yaw ends as the servo's stop in a turn asks.
+    drift = np.hypot(*(result.object_poses[:, :2] - result.object_poses[0, :2]).T)
     assert np.max(drift) < TURN_DRIFT_M
-    turned = math.degrees(abs(wrap_angle(poses[-1, 2] - poses[0, 2])))
-    planned = math.degrees(records[k].length / TURN_ARC)
-    assert planned > TURN_SHARE_DEG
-    assert abs(turned - planned) < TURN_END_DEG
+    assert m["final_yaw_error_deg"] < TURN_END_DEG
 
 
 @pytest.mark.slow
