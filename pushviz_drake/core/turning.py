@@ -52,8 +52,11 @@ LAST_TURN_PHI = math.radians(0.05)
 #: Gain (1/s) with which a turning robot steers back onto its contact position.
 K_TRACK = 1.0
 #: Fraction of the robots' speed cap the turn rate uses (the rest is for steering back onto
-#: the contacts, and for the robots' centres lying a radius beyond the pushing points).
-TURN_SPEED_FRACTION = 0.8
+#: the contacts, for holding G on the pivot, and for the robots' centres lying a radius
+#: beyond the pushing points). At 0.8 the last turn of random 200 scenario 0016 (139 deg,
+#: projected) moved G 9.7 cm, the robot farther from its contact at its speed cap; at 0.4,
+#: 2 mm.
+TURN_SPEED_FRACTION = 0.4
 #: Gain (1/s) and cap (m/s) of the velocity with which both turning robots take G back to
 #: the pivot (:func:`pivot_velocity`): the couple does not hold G there in the plant (a
 #: 52 deg turn of random 200 scenario 0002 moved it 3.3 cm, projected).

@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pushviz_drake.core.angles import wrap_angle
 from pushviz_drake.core.planning import TURN_ARC
 from pushviz_drake.run import run_scenario
 from pushviz_drake.scenario import Pose2d
