@@ -428,14 +428,16 @@ class CarSpace:
 
     def sample(self, states) -> np.ndarray:
         """Poses (N, 3) along the shortest paths through ``states``, ``PATH_STEP`` apart."""
-        out = [self.pose(states[0])]
+        rows = [(states[0].getX(), states[0].getY(), states[0].getYaw())]
         tmp = self.space.allocState()
         for s0, s1 in zip(states, states[1:], strict=False):
             n = max(2, int(math.ceil(self.space.distance(s0, s1) / PATH_STEP)) + 1)
             for k in range(1, n):
                 self.space.interpolate(s0, s1, k / (n - 1), tmp)
-                out.append(self.pose(tmp))
-        return np.array(out)
+                rows.append((tmp.getX(), tmp.getY(), tmp.getYaw()))
+        out = np.array(rows)
+        out[:, 2] = wrap_angle(out[:, 2] - self.axis.angle)  # as :meth:`pose`, all at once
+        return out
 
 
 def _seed_ompl(seed: int) -> None:
