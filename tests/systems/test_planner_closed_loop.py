@@ -25,7 +25,7 @@ NOT_MOVED_M = 1e-3
 #: The planned task below parks within the scenario's success tolerances by this time (s;
 #: measured: 167 s).
 PLANNED_DURATION = 300.0
-#: The half turn in place parks by this time (s; measured: 36 s), G staying this near (m) to
+#: The half turn in place parks by this time (s; measured: 50 s), G staying this near (m) to
 #: its start while the object turns, which ends this near (deg) to the target's heading
 #: (the servo's stop in a turn: |phi_bar| below 0.05 deg), a turn planned by at least this
 #: much (deg) of the half turn.
