@@ -530,7 +530,8 @@ class VisualServoController(LeafSystem):
         if out.converged:
             return
         state = discrete_state.get_mutable_vector(self._converged)
-        if not (out.active and self._selection.Eval(context).final):
+        status = self._selection.Eval(context)
+        if not (out.active and status.final):
             state.SetAtIndex(1, 0.0)
             return
         k, s = CONVERGE_FRAMES, out.geometry.state
@@ -538,8 +539,7 @@ class VisualServoController(LeafSystem):
         rho = np.append(values[2:2 + k], s.rho_bar)[1:]
         phi = np.append(values[2 + k:], abs(s.phi_bar))[1:]
         count = min(values[1] + 1.0, k)
-        phi_tolerance = stop_phi_tolerance(self._selection.Eval(context).selection,
-                                           self._phi_tolerance)
+        phi_tolerance = stop_phi_tolerance(status.selection, self._phi_tolerance)
         done = (count >= k and float(np.mean(rho)) < self._rho_tolerance
                 and float(np.mean(phi)) < phi_tolerance)
         state.SetFromVector(np.concatenate([[float(done), count], rho, phi]))
