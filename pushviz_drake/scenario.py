@@ -125,6 +125,11 @@ class ArmConfig:
     #: friction cone) straight towards the goal instead of only along the face normal; see
     #: ``ArmPusherAdapter._oblique``. An addition to the paper for the last pixels.
     oblique_end_game: bool = True
+    #: With ``controller.planner: auto``, a leg that starts with the goal's bearing
+    #: |alpha_bar| beyond the friction cone less its margin is pushed obliquely from its
+    #: start (see ``ArmPusherAdapter._oblique``): the law alone keeps that bearing and
+    #: passes the goal to the side.
+    oblique_wide_legs: bool = True
 
 
 @dataclass

@@ -76,6 +76,9 @@ class ArmAdapterParams:
     #: servo's gains k_rho and k_phi.
     oblique_radius: float
     oblique_cone: float
+    #: Push obliquely over the whole leg when the selection's bearing |alpha_bar| lies
+    #: beyond ``oblique_cone`` (``arms.oblique_wide_legs`` under the ``auto`` planner).
+    oblique_wide: bool
     k_rho: float
     k_phi: float
 
@@ -98,6 +101,8 @@ class ArmAdapterParams:
             travel_height=float(a.travel_height),
             oblique_radius=float(k.terminal_radius_px if a.oblique_end_game else 0.0),
             oblique_cone=float(math.atan(pushing_mu(scenario))),
+            oblique_wide=bool(a.oblique_end_game and a.oblique_wide_legs
+                              and k.planner == "auto"),
             k_rho=float(k.k_rho),
             k_phi=float(k.k_phi),
         )
@@ -279,7 +284,7 @@ class ArmPusherAdapter(PushPhaseAdapter):
             for q in (selection.push.P_L, selection.push.P_R)
         ]
         state = servo.geometry.state if servo.geometry is not None else None
-        if state is not None and state.rho_bar < p.oblique_radius:
+        if state is not None and (state.rho_bar < p.oblique_radius or self._wide(selection)):
             v, omega, lateral = self._oblique(state, lever)
         else:
             v, omega, lateral = c.v * p.phases.speed_scale, c.omega, 0.0
@@ -307,6 +312,12 @@ class ArmPusherAdapter(PushPhaseAdapter):
             if tools[arm][0]:
                 velocity[arm] = scale * v
         return TipCommands(tuple(velocity), height, (False, False))
+
+    def _wide(self, selection) -> bool:
+        """Whether the leg of ``selection`` is pushed obliquely from its start: its bearing
+        at selection, |alpha_bar|, lies beyond the oblique cone."""
+        p = self._params
+        return p.oblique_wide and abs(float(selection.state.alpha_bar)) > p.oblique_cone
 
     def _oblique(self, state, lever) -> tuple[float, float, float]:
         """End game near the goal (rho_bar < ``oblique_radius``): finger tips can push a face

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,10 +17,12 @@ from pushviz_drake.core.push_phases import PhaseState
 from pushviz_drake.core.selection import ServoGeometry, select_task
 from pushviz_drake.core.unicycle import pose_matrix
 from pushviz_drake.perception.features import ImageFeatures, PusherFeatures
+from pushviz_drake.scenario_io import apply_overrides, load_scenario
 from pushviz_drake.systems.arm import ArmAdapterParams, ArmPusherAdapter
 from pushviz_drake.systems.controller import SelectionStatus, ServoOutput
 from pushviz_drake.systems.push_phases import PushPhaseParams
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 BOX = np.array([[-0.3, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]])
 SCALE = np.diag([500.0, 500.0, 1.0])  # a top-down camera, 500 px/m (it makes the inputs)
 SPEED_SCALE = 0.002
@@ -46,6 +49,7 @@ PARAMS = ArmAdapterParams(
     travel_height=TRAVEL_HEIGHT,
     oblique_radius=0.0,
     oblique_cone=0.0,
+    oblique_wide=False,
     k_rho=0.0,
     k_phi=0.0,
 )
@@ -55,10 +59,10 @@ def _adapter(**oblique):
     return ArmPusherAdapter(params=dataclasses.replace(PARAMS, **oblique), footprint=BOX)
 
 
-def _selection(H):
+def _selection(H, target=(0.0, 0.3, 0.0)):
     return select_task(
         H,
-        SCALE @ pose_matrix((0.0, 0.3, 0.0)),
+        SCALE @ pose_matrix(target),
         BOX,
         gains=Gains(k_rho=0.03, k_alpha=0.15, k_phi=0.05),
         mu=0.5,
@@ -69,11 +73,12 @@ def _selection(H):
     )
 
 
-def _context(adapter, tips, *, phase, servo=None, heights=(CONTACT_HEIGHT,) * 2):
-    """Object at the origin of W (so O = W), the target 0.3 m ahead; ``tips``: (position,
-    heading) of each tool in O (m)."""
+def _context(adapter, tips, *, phase, servo=None, heights=(CONTACT_HEIGHT,) * 2,
+             target=(0.0, 0.3, 0.0)):
+    """Object at the origin of W (so O = W), the target 0.3 m ahead (or at ``target``);
+    ``tips``: (position, heading) of each tool in O (m)."""
     H = SCALE @ pose_matrix((0.0, 0.0, 0.0))
-    selection = _selection(H)
+    selection = _selection(H, target)
     tools = tuple(
         PusherFeatures(valid=True, position=SCALE[:2, :2] @ p, heading=np.asarray(h, float))
         for p, h in tips
@@ -177,3 +182,50 @@ def test_oblique_end_game_pushes_towards_the_goal_inside_the_cone():
         np.testing.assert_allclose(
             adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2], expected, atol=1e-9
         )
+
+
+@pytest.mark.parametrize(("wide", "target", "oblique"), [
+    (True, (-0.25, 0.3, 0.0), True),   # bearing 40 deg at selection, beyond the 20 deg cone
+    (False, (-0.25, 0.3, 0.0), False),  # the same leg without wide legs (planner: paper)
+    (True, (-0.05, 0.3, 0.0), False),  # bearing 9.5 deg: inside the cone, the law's leg
+])
+def test_a_leg_selected_with_its_bearing_beyond_the_cone_is_pushed_obliquely_from_its_start(
+        wide, target, oblique):
+    """rho_bar = 200 px, far outside the 90 px oblique radius, the goal 40 deg to the left
+    (alpha_bar = -40 deg, phi_bar = 0). A wide leg translates the box along the cone's edge
+    towards the goal, 20 deg left of y, at k_rho rho_bar speed_scale cos(20 deg); otherwise
+    both tips carry the servo's command, v = 1 px/s straight along y."""
+    k_rho = 0.12
+    adapter = _adapter(oblique_radius=90.0, oblique_cone=math.radians(20.0), k_rho=k_rho,
+                       k_phi=0.2, oblique_wide=wide)
+    state = ImageState(rho_bar=200.0, alpha_bar=math.radians(-40.0), phi_bar=0.0, psi_bar=0.0)
+    command = ObjectCommand(v=1.0, omega=0.0, v_raw=1.0, omega_raw=0.0, limited=False,
+                            scale=1.0)
+    servo = ServoOutput(
+        active=True, converged=False, command=command, lyapunov=1.0,
+        geometry=ServoGeometry(state=state, centre=np.zeros(2), y_bar=np.array([0.0, 1.0])),
+    )
+    sel = _selection(SCALE @ pose_matrix((0.0, 0.0, 0.0)), target)
+    assert np.allclose(sel.y_O, [0.0, 1.0])  # the near face, pushed along +y
+    contacts = [sel.push.P_L - TIP_RADIUS * sel.normal_L, sel.push.P_R - TIP_RADIUS * sel.normal_R]
+    up = (0.0, 1.0)  # x_F = +y, y_F = -x for both tools
+    context, _ = _context(adapter, [(contacts[0], up), (contacts[1], up)], phase=Phase.PUSH,
+                          servo=servo, target=target)
+    if oblique:
+        speed = k_rho * 200.0 * SPEED_SCALE * math.cos(math.radians(20.0))
+        v_W = speed * np.array([-math.sin(math.radians(20.0)), math.cos(math.radians(20.0))])
+    else:
+        v_W = np.array([0.0, SPEED_SCALE])
+    expected = [v_W[1], -v_W[0]]  # tool-frame components [along x_F, along y_F]
+    for i in (0, 1):
+        np.testing.assert_allclose(
+            adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2], expected, atol=1e-9
+        )
+
+
+@pytest.mark.parametrize(("planner", "wide"), [("auto", True), ("paper", False)])
+def test_wide_legs_are_the_auto_planners_only(planner, wide):
+    """Under ``planner: paper`` the legs stay the paper's: oblique only in the end game."""
+    scenario = apply_overrides(load_scenario(EXAMPLES / "dual_arm_fig15.yaml"),
+                               [f"controller.planner={planner}"])
+    assert ArmAdapterParams.from_scenario(scenario).oblique_wide is wide
