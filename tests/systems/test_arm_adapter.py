@@ -155,6 +155,32 @@ def test_push_gives_the_tip_velocities_of_5_and_65_to_67():
     assert v_L[0] == pytest.approx(0.2 * omega)
 
 
+def _pushing_tip_commands(adapter, *, rho_bar, alpha_deg, target=(0.0, 0.3, 0.0)):
+    """Both tips' commands [along x_F, along y_F] (m/s) while pushing, the servo at
+    ``rho_bar`` px with the goal ``alpha_deg`` off the motion direction (phi_bar = 0),
+    commanding v = 1 px/s, the tips on their contact positions, both tools along +y."""
+    state = ImageState(rho_bar=rho_bar, alpha_bar=math.radians(alpha_deg), phi_bar=0.0,
+                       psi_bar=0.0)
+    command = ObjectCommand(v=1.0, omega=0.0, v_raw=1.0, omega_raw=0.0, limited=False,
+                            scale=1.0)
+    servo = ServoOutput(
+        active=True, converged=False, command=command, lyapunov=1.0,
+        geometry=ServoGeometry(state=state, centre=np.zeros(2), y_bar=np.array([0.0, 1.0])),
+    )
+    sel = _selection(SCALE @ pose_matrix((0.0, 0.0, 0.0)), target)
+    assert np.allclose(sel.y_O, [0.0, 1.0])  # the near face, pushed along +y
+    contacts = [sel.push.P_L - TIP_RADIUS * sel.normal_L, sel.push.P_R - TIP_RADIUS * sel.normal_R]
+    up = (0.0, 1.0)  # x_F = +y, y_F = -x for both tools
+    context, _ = _context(adapter, [(contacts[0], up), (contacts[1], up)], phase=Phase.PUSH,
+                          servo=servo, target=target)
+    return [adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2] for i in (0, 1)]
+
+
+def _tool_components(v_W):
+    """[along x_F, along y_F] of a velocity in O for a tool whose x_F is +y (y_F = -x)."""
+    return np.array([v_W[1], -v_W[0]])
+
+
 def test_oblique_end_game_pushes_towards_the_goal_inside_the_cone():
     """Inside the oblique radius: the goal 10 deg to the left of y (alpha_bar = -10 deg, the
     cone is 20 deg), rho_bar = 20 px, phi_bar = 0: both tips translate the box straight at
@@ -162,26 +188,11 @@ def test_oblique_end_game_pushes_towards_the_goal_inside_the_cone():
     k_rho = 0.12
     adapter = _adapter(oblique_radius=90.0, oblique_cone=math.radians(20.0), k_rho=k_rho,
                        k_phi=0.2)
-    state = ImageState(rho_bar=20.0, alpha_bar=math.radians(-10.0), phi_bar=0.0, psi_bar=0.0)
-    command = ObjectCommand(v=1.0, omega=0.0, v_raw=1.0, omega_raw=0.0, limited=False,
-                            scale=1.0)
-    servo = ServoOutput(
-        active=True, converged=False, command=command, lyapunov=1.0,
-        geometry=ServoGeometry(state=state, centre=np.zeros(2), y_bar=np.array([0.0, 1.0])),
-    )
-    H = SCALE @ pose_matrix((0.0, 0.0, 0.0))
-    sel = _selection(H)
-    contacts = [sel.push.P_L - TIP_RADIUS * sel.normal_L, sel.push.P_R - TIP_RADIUS * sel.normal_R]
-    up = (0.0, 1.0)  # x_F = +y, y_F = -x for both tools
-    context, _ = _context(adapter, [(contacts[0], up), (contacts[1], up)], phase=Phase.PUSH,
-                          servo=servo)
+    tips = _pushing_tip_commands(adapter, rho_bar=20.0, alpha_deg=-10.0)
     speed = k_rho * 20.0 * SPEED_SCALE
     v_W = speed * np.array([-math.sin(math.radians(10.0)), math.cos(math.radians(10.0))])
-    expected = [v_W[1], -v_W[0]]  # tool-frame components [along x_F, along y_F]
-    for i in (0, 1):
-        np.testing.assert_allclose(
-            adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2], expected, atol=1e-9
-        )
+    for tip in tips:
+        np.testing.assert_allclose(tip, _tool_components(v_W), atol=1e-9)
 
 
 @pytest.mark.parametrize(("wide", "target", "oblique"), [
@@ -198,29 +209,14 @@ def test_a_leg_selected_with_its_bearing_beyond_the_cone_is_pushed_obliquely_fro
     k_rho = 0.12
     adapter = _adapter(oblique_radius=90.0, oblique_cone=math.radians(20.0), k_rho=k_rho,
                        k_phi=0.2, oblique_wide=wide)
-    state = ImageState(rho_bar=200.0, alpha_bar=math.radians(-40.0), phi_bar=0.0, psi_bar=0.0)
-    command = ObjectCommand(v=1.0, omega=0.0, v_raw=1.0, omega_raw=0.0, limited=False,
-                            scale=1.0)
-    servo = ServoOutput(
-        active=True, converged=False, command=command, lyapunov=1.0,
-        geometry=ServoGeometry(state=state, centre=np.zeros(2), y_bar=np.array([0.0, 1.0])),
-    )
-    sel = _selection(SCALE @ pose_matrix((0.0, 0.0, 0.0)), target)
-    assert np.allclose(sel.y_O, [0.0, 1.0])  # the near face, pushed along +y
-    contacts = [sel.push.P_L - TIP_RADIUS * sel.normal_L, sel.push.P_R - TIP_RADIUS * sel.normal_R]
-    up = (0.0, 1.0)  # x_F = +y, y_F = -x for both tools
-    context, _ = _context(adapter, [(contacts[0], up), (contacts[1], up)], phase=Phase.PUSH,
-                          servo=servo, target=target)
+    tips = _pushing_tip_commands(adapter, rho_bar=200.0, alpha_deg=-40.0, target=target)
     if oblique:
         speed = k_rho * 200.0 * SPEED_SCALE * math.cos(math.radians(20.0))
         v_W = speed * np.array([-math.sin(math.radians(20.0)), math.cos(math.radians(20.0))])
     else:
         v_W = np.array([0.0, SPEED_SCALE])
-    expected = [v_W[1], -v_W[0]]  # tool-frame components [along x_F, along y_F]
-    for i in (0, 1):
-        np.testing.assert_allclose(
-            adapter.GetOutputPort(f"tip_command_{i}").Eval(context)[:2], expected, atol=1e-9
-        )
+    for tip in tips:
+        np.testing.assert_allclose(tip, _tool_components(v_W), atol=1e-9)
 
 
 @pytest.mark.parametrize(("planner", "wide"), [("auto", True), ("paper", False)])
