@@ -320,10 +320,11 @@ class ArmPusherAdapter(PushPhaseAdapter):
         return p.oblique_wide and abs(float(selection.state.alpha_bar)) > p.oblique_cone
 
     def _oblique(self, state, lever) -> tuple[float, float, float]:
-        """End game near the goal (rho_bar < ``oblique_radius``): finger tips can push a face
-        obliquely, within ``oblique_cone`` of its normal (the friction cone less a margin), so
-        the object is translated straight towards the goal when the goal's bearing alpha_bar
-        lies inside that cone (clamped to it otherwise), at k_rho rho_bar times the bearing's
+        """End game near the goal (rho_bar < ``oblique_radius``), and a wide leg's whole
+        length (:meth:`_wide`): finger tips can push a face obliquely, within
+        ``oblique_cone`` of its normal (the friction cone less a margin), so the object is
+        translated straight towards the goal when the goal's bearing alpha_bar lies inside
+        that cone (clamped to it otherwise), at k_rho rho_bar times the bearing's
         cosine from the pushed direction, while omega = -k_phi phi_bar turns it, limited so
         that neither tip falls behind its face. Returns (forward m/s, omega rad/s, sideways
         m/s along the motion frame's x)."""
