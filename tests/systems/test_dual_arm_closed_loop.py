@@ -85,12 +85,13 @@ def _first_state(result):
     )
 
 
-#: Each start in each mode. A rendered run takes about 4 to 5 minutes of CPU here (2600 to
-#: 2800 frames of 1024 x 768 at 25 Hz, rendered in software), a projected one about 40 s. The
-#: default suite runs one rendered run, the paper's experiment, and the large turn projected;
-#: every other start and mode is a ``long`` test (``pytest -m long``), so the default suite
-#: stays within 10 minutes on 2 cores.
-DEFAULT_RUNS = {("paper", "rendered"), ("turn_left_45", "projected")}
+#: Each start in each mode. A rendered run renders 2600 to 2800 frames of 1024 x 768 at 25 Hz
+#: in software: about 10 minutes of wall time beside the default suite's other worker, a
+#: projected one about 2. The default suite runs the paper's experiment and the large turn
+#: projected, and the first seconds of the paper's experiment rendered
+#: (:func:`test_rendered_features_push_the_box_as_the_exact_projection_does`); every other start
+#: and mode, and the second camera, are ``long`` tests (``pytest -m long``).
+DEFAULT_RUNS = {("paper", "projected"), ("turn_left_45", "projected")}
 RUNS = [
     pytest.param(name, mode, marks=() if (name, mode) in DEFAULT_RUNS else pytest.mark.long,
                  id=f"{name}-{mode}")
@@ -121,9 +122,8 @@ SECOND_CAMERA = dict(fx=1000.0, fy=880.0, cx=540.0, cy=370.0)
 
 @pytest.mark.slow
 @pytest.mark.timeout(2400)
-@pytest.mark.parametrize(
-    "mode", ["projected", pytest.param("rendered", marks=pytest.mark.long)]
-)
+@pytest.mark.long  # the paper's camera parks it in the default suite
+@pytest.mark.parametrize("mode", ["projected", "rendered"])
 def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy(mode):
     scenario = _paper(mode)
     scenario.name = "dual_arm_fig15_anisotropic"
@@ -132,3 +132,43 @@ def test_the_same_settings_park_the_box_under_a_camera_with_fx_not_fy(mode):
     result = run_scenario(scenario)
     _assert_parks(result)
     _assert_arms_clean(result)
+
+
+#: The rendered check's length (s): the approach (about 5 s) and 10 s of pushing with the arms
+#: over the box's near markers.
+RENDERED_CHECK_DURATION = 15.0
+#: Over it the box must move at least this far (m) in the projected run, and the rendered
+#: run's box stay this close (m, deg) to the projected run's at every logged step (measured
+#: over 30 s: 0.15 mm and 0.09 deg apart, 0.12 m pushed).
+RENDERED_CHECK_MIN_TRAVEL = 0.04
+RENDERED_POSITION_TOLERANCE = 0.002
+RENDERED_YAW_TOLERANCE_DEG = 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1800)
+def test_rendered_features_push_the_box_as_the_exact_projection_does():
+    """The OpenCV extractor on the rendered images, with the arms hiding part of the box,
+    drives the arms as the exact image points do: the paper's first image state, all
+    features seen while pushing, and the same box poses (the whole rendered run is
+    ``test_each_start_parks_the_box[paper-rendered]``, a ``long`` test)."""
+    results = {}
+    for mode in ("projected", "rendered"):
+        scenario = _paper(mode)
+        scenario.duration = RENDERED_CHECK_DURATION
+        results[mode] = run_scenario(scenario)
+    projected, rendered = results["projected"], results["rendered"]
+    off = np.abs(np.subtract(_first_state(rendered), PAPER_STATE))
+    assert np.all(off <= PAPER_STATE_TOLERANCE), _first_state(rendered)
+    pushing = np.flatnonzero(rendered.column("phase") >= Phase.PUSH)
+    assert len(pushing) > 0 and rendered.times[pushing[0]] < APPROACH_TIME_LIMIT
+    assert np.all(rendered.column("seen")[pushing] > 0.5), "a feature was lost while pushing"
+    assert rendered.arm_contacts.max() == 0, rendered.arm_contacts.max(axis=0)
+    travel = np.linalg.norm(projected.object_poses[-1, :2] - projected.object_poses[0, :2])
+    assert travel >= RENDERED_CHECK_MIN_TRAVEL, travel
+    n = min(len(projected.times), len(rendered.times))
+    np.testing.assert_allclose(rendered.times[:n], projected.times[:n])
+    apart = np.linalg.norm(rendered.object_poses[:n, :2] - projected.object_poses[:n, :2], axis=1)
+    turned = np.degrees(np.abs(rendered.object_poses[:n, 2] - projected.object_poses[:n, 2]))
+    assert apart.max() < RENDERED_POSITION_TOLERANCE, apart.max()
+    assert turned.max() < RENDERED_YAW_TOLERANCE_DEG, turned.max()
